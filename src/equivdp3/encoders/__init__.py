@@ -1,0 +1,15 @@
+"""Point-cloud encoders behind one interface: (B, N, 3) -> (B, latent_dim)."""
+
+from equivdp3.encoders import blind, pointnet  # noqa: F401  (registers the encoders)
+from equivdp3.encoders.base import PointCloudEncoder, check_points
+from equivdp3.encoders.exceptions import InvalidPointCloud, UnknownEncoder
+from equivdp3.encoders.registry import available, make
+
+__all__ = [
+    "PointCloudEncoder",
+    "InvalidPointCloud",
+    "UnknownEncoder",
+    "available",
+    "make",
+    "check_points",
+]

@@ -1,0 +1,60 @@
+"""The interface every point-cloud encoder implements: (B, N, 3) -> (B, latent_dim)."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from equivdp3.encoders.exceptions import InvalidPointCloud
+
+
+def check_points(points: torch.Tensor, module: nn.Module) -> None:
+    """Raise InvalidPointCloud for anything an encoder cannot turn into a finite latent."""
+    if not isinstance(points, torch.Tensor):
+        raise InvalidPointCloud(
+            f"expected a torch.Tensor of shape (B, N, 3), got {type(points).__name__}"
+        )
+    if points.dim() != 3 or points.shape[-1] != 3:
+        raise InvalidPointCloud(
+            f"expected shape (B, N, 3), got {tuple(points.shape)}; "
+            "pass xyz only (drop colour channels) and add a batch dimension"
+        )
+    if points.shape[1] == 0:
+        raise InvalidPointCloud("the cloud has N = 0 points; an encoder needs at least one point")
+    param = next(module.parameters(), None)
+    if param is not None and points.device != param.device:
+        raise InvalidPointCloud(
+            f"points are on {points.device} but the encoder is on {param.device}; "
+            "move one of them with .to(device)"
+        )
+    finite = torch.isfinite(points).all(dim=-1)  # (B, N)
+    if not bool(finite.all()):
+        bad = (~finite).sum(dim=1)
+        items = [(i, int(n)) for i, n in enumerate(bad.tolist()) if n]
+        total = sum(n for _, n in items)
+        desc = ", ".join(f"item {i}: {n}" for i, n in items[:8])
+        raise InvalidPointCloud(f"{total} non-finite (NaN/inf) points in batch items [{desc}]")
+
+
+class PointCloudEncoder(nn.Module):
+    """Base class: subclasses implement ``encode`` on validated input and set ``latent_dim``.
+
+    ``invariances`` names the symmetries the encoder has by construction (not by training),
+    a subset of {"permutation", "rotation", "translation", "scale"}.
+    """
+
+    latent_dim: int = 128
+    invariances: tuple[str, ...] = ("permutation",)
+
+    def forward(self, points: torch.Tensor) -> torch.Tensor:
+        check_points(points, self)
+        param = next(self.parameters(), None)
+        if param is not None:
+            points = points.to(param.dtype)
+        return self.encode(points)
+
+    def encode(self, points: torch.Tensor) -> torch.Tensor:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def num_parameters(self) -> int:
+        return sum(p.numel() for p in self.parameters())

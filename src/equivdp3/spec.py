@@ -1,0 +1,58 @@
+"""The contracts every module shares: the 23-d command, the 28-d state, frames and quaternions.
+
+Frames: wrist targets and observed wrist poses are in the pelvis frame; the base pose is in the
+world frame; the point cloud is egocentric (pelvis frame). Quaternions are (w, x, y, z) with
+w >= 0. Use these names, never bare indices.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+COMMAND_DIM = 23
+STATE_DIM = 28
+NUM_POINTS = 1024
+CONTROL_HZ = 50
+PHYSICS_DT = 0.005
+SUBSTEPS = 4
+
+
+class Command:
+    """Slices of the 23-d whole-body command (paper, Sec. III-A)."""
+
+    LEFT_HAND = slice(0, 1)  # 0 open, 1 closed
+    RIGHT_HAND = slice(1, 2)
+    HANDS = slice(0, 2)
+    LEFT_WRIST_POS = slice(2, 5)  # pelvis frame, metres
+    LEFT_WRIST_QUAT = slice(5, 9)  # wxyz, pelvis frame
+    RIGHT_WRIST_POS = slice(9, 12)
+    RIGHT_WRIST_QUAT = slice(12, 16)
+    LEFT_WRIST = slice(2, 9)
+    RIGHT_WRIST = slice(9, 16)
+    BASE_VEL = slice(16, 19)  # vx, vy (m/s, body frame), wz (rad/s)
+    BASE_HEIGHT = slice(19, 20)  # metres; accepted and recorded
+    TORSO_RPY = slice(20, 23)  # waist roll, pitch, yaw (rad)
+
+
+class State:
+    """Slices of the 28-d proprioception vector (paper, Sec. III-A)."""
+
+    RIGHT_WRIST_POS = slice(0, 3)  # pelvis frame
+    RIGHT_WRIST_QUAT = slice(3, 7)
+    LEFT_WRIST_POS = slice(7, 10)
+    LEFT_WRIST_QUAT = slice(10, 14)
+    BODY_POS = slice(14, 17)  # torso link, pelvis frame
+    BODY_QUAT = slice(17, 21)
+    BASE_POS = slice(21, 24)  # pelvis, world frame
+    BASE_QUAT = slice(24, 28)
+
+
+OBS_POINT_CLOUD = "point_cloud"  # (N, 3) float32, pelvis frame
+OBS_STATE = "state"  # (28,) float32
+
+
+def canonical_quat(q: np.ndarray) -> np.ndarray:
+    """Unit quaternion(s) with w >= 0, so q and -q (the same rotation) map to one value."""
+    q = np.asarray(q, dtype=np.float64)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., :1] < 0, -q, q)
