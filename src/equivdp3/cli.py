@@ -4,7 +4,7 @@ function. Heavy imports (torch, mujoco, diffusers, ray) happen inside commands, 
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path  # noqa: F401  (used by commands' annotations)
 from typing import Annotated
 
@@ -39,7 +39,7 @@ def main(
     """EquivDP3 command line."""
 
 
-class TableFormat(str, Enum):
+class TableFormat(StrEnum):
     md = "md"
     json = "json"
 
