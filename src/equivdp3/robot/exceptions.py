@@ -8,3 +8,11 @@ SETUP_HINT = (
 
 class RobotAssetsMissing(FileNotFoundError):
     """The PyPI packages that ship the G1 model or the locomotion policy are not installed."""
+
+
+class LocomotionPolicyError(ValueError):
+    """The ONNX locomotion policy or the robot model does not match the policy's contract."""
+
+
+class LocomotionConfigError(ValueError):
+    """A locomotion configuration or command value is out of its valid range."""
