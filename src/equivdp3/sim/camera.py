@@ -1,0 +1,327 @@
+"""The G1 head depth camera (RealSense D435) as a ray caster, and its egocentric point cloud.
+
+Why rays and not the renderer: without a GPU, ``mujoco.mj_multiRay`` against the robot's
+collision capsules and the scene primitives costs 1-2 ms per capture, rendering depth with
+llvmpipe a flat 15 ms (facts.md section 9); both give the same depths.
+
+Pipeline of :meth:`EgocentricCamera.capture` (frames named as ``a_T_b`` maps b into a):
+
+1. ``world_T_camera = world_T_mount @ mount_T_camera`` (mount: ``torso_link``; the camera
+   frame is the URDF link frame, x forward along the optical axis, y left, z up).
+2. One ray per pixel: ``v = (1, -u tan(fov_h/2), -w tan(fov_v/2))`` in the camera frame with
+   u, w in (-1, 1) at the pixel centres. Because v has a unit x component, the distance
+   ``mj_multiRay`` returns (a multiple of v) is the depth along the optical axis, so
+   ``p_world = o + depth * (world_R_camera v)`` is the unprojection.
+3. Optional depth noise: ``depth += N(0, sigma^2)`` from the caller's generator.
+4. Crop in the gravity-aligned frame g at the pelvis (origin at the pelvis, z up, x the
+   pelvis heading): ``p_g = g_R_world (p_world - world_p_pelvis)``, kept when inside
+   ``[crop_min, crop_max]``. Gravity alignment keeps the table plane out of the cloud even
+   while the pelvis tilts.
+5. ``points_pelvis = pelvis_R_world (p_world - world_p_pelvis)``.
+6. Farthest-point subsampling to exactly ``num_points`` (fpsample QuickFPS, fixed start
+   index, so the same scene gives the same cloud); fewer points are padded by repeating them,
+   none at all gives a fixed point ``fallback_distance`` in front of the camera (a finite
+   cloud, never NaN); both add a warning.
+7. The ``camera`` condition's perturbation, a global SIM(3) transform of the whole cloud,
+   ``points_out = s (R points_pelvis + t)``: the cloud as seen in an unknown, perturbed
+   camera frame with a depth-scale error.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from equivdp3.sim.exceptions import CameraConfigError, CameraMountError
+
+# Unitree's G1 URDF (g1_29dof_rev_1_0): the D435 on torso_link, pitched 0.8308 rad down.
+D435_MOUNT_POS = (0.0576, 0.0175, 0.4299)
+D435_MOUNT_RPY = (0.0, 0.8308, 0.0)
+D435_DEPTH_FOV_DEG = (87.0, 58.0)  # horizontal, vertical
+
+
+@dataclass(frozen=True)
+class CloudPerturbation:
+    """A global similarity transform of the cloud: ``p -> scale * (R p + translation)``.
+
+    ``rotation_wxyz`` is a unit quaternion (w, x, y, z). The identity is ``CloudPerturbation()``.
+    """
+
+    rotation_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        q = np.asarray(self.rotation_wxyz, dtype=np.float64)
+        if q.shape != (4,) or not np.all(np.isfinite(q)) or abs(np.linalg.norm(q) - 1) > 1e-6:
+            raise CameraConfigError(
+                f"rotation_wxyz must be a finite unit quaternion (w, x, y, z), got "
+                f"{self.rotation_wxyz}; normalise it first"
+            )
+        t = np.asarray(self.translation, dtype=np.float64)
+        if t.shape != (3,) or not np.all(np.isfinite(t)):
+            raise CameraConfigError(f"translation must be 3 finite floats, got {self.translation}")
+        if not (np.isfinite(self.scale) and self.scale > 0):
+            raise CameraConfigError(f"scale must be a finite positive float, got {self.scale}")
+
+    @property
+    def matrix(self) -> np.ndarray:
+        w, x, y, z = self.rotation_wxyz
+        return Rotation.from_quat([x, y, z, w]).as_matrix()
+
+    def apply(self, points: np.ndarray) -> np.ndarray:
+        """``scale * (R p + t)`` for each row p of ``points`` (N, 3)."""
+        return self.scale * (points @ self.matrix.T + np.asarray(self.translation))
+
+    @classmethod
+    def sample(
+        cls,
+        rng: np.random.Generator,
+        max_angle_deg: float = 30.0,
+        max_translation: float = 0.2,
+        scale_range: tuple[float, float] = (1.0, 1.0),
+    ) -> CloudPerturbation:
+        """A random perturbation: rotation about a uniform random axis by an angle uniform in
+        [0, max_angle_deg], translation uniform in the cube [-max_translation, max_translation]^3,
+        scale log-uniform in ``scale_range``."""
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        angle = np.deg2rad(rng.uniform(0.0, max_angle_deg))
+        x, y, z, w = Rotation.from_rotvec(axis * angle).as_quat()
+        q = np.array([w, x, y, z]) * (1.0 if w >= 0 else -1.0)
+        t = rng.uniform(-max_translation, max_translation, size=3)
+        lo, hi = scale_range
+        s = float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if hi > lo else float(lo)
+        return cls(tuple(float(v) for v in q), tuple(float(v) for v in t), s)
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """The head camera and the cloud it produces. Lengths in metres, angles in radians.
+
+    ``geomgroups`` selects what the rays can hit. The default (0, 3) is the scene plus the
+    robot's collision capsules: the arms and hands stay in the cloud (as in DP3) at 1-2 ms per
+    capture. (0, 1) hits the robot's visual meshes instead: truer hand shapes, 8-14 ms.
+    """
+
+    mount_body: str = "torso_link"
+    base_body: str = "pelvis"
+    mount_pos: tuple[float, float, float] = D435_MOUNT_POS
+    mount_rpy: tuple[float, float, float] = D435_MOUNT_RPY  # URDF fixed-axis roll, pitch, yaw
+    fov_deg: tuple[float, float] = D435_DEPTH_FOV_DEG  # horizontal, vertical
+    width: int = 106
+    height: int = 80
+    min_range: float = 0.1
+    max_range: float = 4.0
+    crop_min: tuple[float, float, float] = (0.1, -0.6, 0.02)  # gravity-aligned pelvis frame
+    crop_max: tuple[float, float, float] = (1.0, 0.6, 0.8)
+    num_points: int = 1024
+    geomgroups: tuple[int, ...] = (0, 3)
+    depth_noise_std: float = 0.0
+    fps_tree_height: int = 5
+    fallback_distance: float = 0.5
+    perturbation: CloudPerturbation | None = None
+
+    def __post_init__(self) -> None:
+        def bad(name: str, expected: str) -> CameraConfigError:
+            return CameraConfigError(
+                f"CameraConfig.{name}: expected {expected}, got {getattr(self, name)!r}"
+            )
+
+        if len(self.mount_pos) != 3 or len(self.mount_rpy) != 3:
+            raise bad("mount_pos" if len(self.mount_pos) != 3 else "mount_rpy", "3 floats")
+        if len(self.fov_deg) != 2 or not all(0 < f < 180 for f in self.fov_deg):
+            raise bad("fov_deg", "(horizontal, vertical) degrees, each in (0, 180)")
+        for name in ("width", "height", "num_points"):
+            if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:
+                raise bad(name, "a positive int")
+        if not 0 <= self.min_range < self.max_range:
+            raise bad("max_range", f"> min_range = {self.min_range} >= 0")
+        if len(self.crop_min) != 3 or len(self.crop_max) != 3:
+            raise bad("crop_min", "3 floats (and crop_max too)")
+        if not all(lo < hi for lo, hi in zip(self.crop_min, self.crop_max, strict=True)):
+            raise bad("crop_max", f"every entry > crop_min = {self.crop_min}")
+        if not self.geomgroups or not all(0 <= g < 6 for g in self.geomgroups):
+            raise bad("geomgroups", "a non-empty tuple of MuJoCo geom groups in 0..5")
+        if not self.depth_noise_std >= 0:
+            raise bad("depth_noise_std", "a float >= 0")
+        if not 1 <= self.fps_tree_height <= 12:
+            raise bad("fps_tree_height", "an int in 1..12 (fpsample KD-tree height)")
+        if not self.fallback_distance > 0:
+            raise bad("fallback_distance", "a float > 0")
+        if self.perturbation is not None and not isinstance(self.perturbation, CloudPerturbation):
+            raise bad("perturbation", "None or a CloudPerturbation")
+
+    @classmethod
+    def preset(cls, name: str, **overrides) -> CameraConfig:
+        """``d435`` (106 x 80 rays, collision geoms), ``fast`` (80 x 60, the smallest grid that
+        still gives 1024 distinct points at the pre-grasp pose), ``visual`` (106 x 80 against
+        the robot's visual meshes, about 7x slower)."""
+        presets = {
+            "d435": {},
+            "fast": {"width": 80, "height": 60},
+            "visual": {"geomgroups": (0, 1)},
+        }
+        if name not in presets:
+            raise CameraConfigError(
+                f"unknown camera preset {name!r}; choose one of {list(presets)}"
+            )
+        return cls(**{**presets[name], **overrides})
+
+    def with_perturbation(self, perturbation: CloudPerturbation | None) -> CameraConfig:
+        return replace(self, perturbation=perturbation)
+
+
+@dataclass
+class DepthFrame:
+    """One ray cast: depth along the optical axis (H, W), ``inf`` where no ray hit within
+    [min_range, max_range]; the camera pose in the world; the per-ray direction (H*W, 3) in
+    the world frame with unit optical-axis component (``p = origin + depth * direction``)."""
+
+    depth: np.ndarray
+    geom_id: np.ndarray
+    world_p_camera: np.ndarray
+    world_R_camera: np.ndarray
+    directions_world: np.ndarray
+
+
+class EgocentricCamera:
+    """Head depth camera on the G1 producing the (num_points, 3) pelvis-frame cloud."""
+
+    def __init__(self, model, config: CameraConfig | None = None) -> None:
+        import mujoco
+
+        self.model = model
+        self.config = config or CameraConfig()
+        cfg = self.config
+        self._mount_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, cfg.mount_body)
+        self._base_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, cfg.base_body)
+        for name, idx in ((cfg.mount_body, self._mount_id), (cfg.base_body, self._base_id)):
+            if idx < 0:
+                raise CameraMountError(
+                    f"body {name!r} is not in the model; set CameraConfig.mount_body/base_body "
+                    f"to one of the model's bodies (the G1 has torso_link and pelvis)"
+                )
+        self.mount_T_camera = np.eye(4)
+        self.mount_T_camera[:3, :3] = Rotation.from_euler("xyz", cfg.mount_rpy).as_matrix()
+        self.mount_T_camera[:3, 3] = cfg.mount_pos
+        self.directions_camera = self._ray_directions(cfg)
+        # Rotate once into the mount frame; per capture only world_R_mount is applied.
+        self._directions_mount = self.directions_camera @ self.mount_T_camera[:3, :3].T
+        self._geomgroup = np.zeros(6, dtype=np.uint8)
+        self._geomgroup[list(cfg.geomgroups)] = 1
+        n = cfg.width * cfg.height
+        self._geom_id = np.empty(n, dtype=np.int32)
+        self._dist = np.empty(n, dtype=np.float64)
+        self._crop_min = np.asarray(cfg.crop_min)
+        self._crop_max = np.asarray(cfg.crop_max)
+
+    @staticmethod
+    def _ray_directions(cfg: CameraConfig) -> np.ndarray:
+        """(H*W, 3) pinhole rays, row-major from the top-left pixel, unit x component."""
+        tan_h = np.tan(np.deg2rad(cfg.fov_deg[0]) / 2)
+        tan_v = np.tan(np.deg2rad(cfg.fov_deg[1]) / 2)
+        u = (np.arange(cfg.width) + 0.5) / cfg.width * 2 - 1  # -1 left .. +1 right
+        w = (np.arange(cfg.height) + 0.5) / cfg.height * 2 - 1  # -1 top .. +1 bottom
+        uu, ww = np.meshgrid(u, w)  # (H, W)
+        dirs = np.stack([np.ones_like(uu), -uu * tan_h, -ww * tan_v], axis=-1)
+        return dirs.reshape(-1, 3)
+
+    def world_T_camera(self, data) -> np.ndarray:
+        world_T_mount = np.eye(4)
+        world_T_mount[:3, :3] = data.xmat[self._mount_id].reshape(3, 3)
+        world_T_mount[:3, 3] = data.xpos[self._mount_id]
+        return world_T_mount @ self.mount_T_camera
+
+    def cast(self, data, rng: np.random.Generator | None = None) -> DepthFrame:
+        """Cast all rays from the current kinematics in ``data`` (xpos/xmat, geom_xpos)."""
+        import mujoco
+
+        cfg = self.config
+        world_R_mount = data.xmat[self._mount_id].reshape(3, 3)
+        world_T_camera = self.world_T_camera(data)
+        origin = np.ascontiguousarray(world_T_camera[:3, 3])
+        directions_world = np.ascontiguousarray(self._directions_mount @ world_R_mount.T)
+        n = directions_world.shape[0]
+        mujoco.mj_multiRay(
+            self.model,
+            data,
+            origin,
+            directions_world.reshape(-1),
+            self._geomgroup,
+            1,  # static (world-body) geoms are visible
+            self._mount_id,  # the camera sits inside head_collision on torso_link
+            self._geom_id,
+            self._dist,
+            None,
+            n,
+            cfg.max_range,
+        )
+        depth = self._dist.copy()
+        if cfg.depth_noise_std > 0:
+            if rng is None:
+                raise CameraConfigError(
+                    "depth_noise_std > 0 needs an rng (np.random.Generator) for reproducible noise"
+                )
+            depth += rng.normal(0.0, cfg.depth_noise_std, size=n)
+        hit = (self._geom_id >= 0) & (depth >= cfg.min_range) & (depth <= cfg.max_range)
+        depth[~hit] = np.inf
+        return DepthFrame(
+            depth=depth.reshape(cfg.height, cfg.width),
+            geom_id=self._geom_id.reshape(cfg.height, cfg.width).copy(),
+            world_p_camera=origin,
+            world_R_camera=world_T_camera[:3, :3],
+            directions_world=directions_world,
+        )
+
+    def capture(self, data, rng: np.random.Generator) -> tuple[np.ndarray, list[str]]:
+        """The (num_points, 3) float32 cloud in the pelvis frame (perturbed under the camera
+        condition) and the warnings raised while making it."""
+        cfg = self.config
+        frame = self.cast(data, rng)
+        depth = frame.depth.reshape(-1)
+        hit = np.isfinite(depth)
+        points_world = frame.world_p_camera + depth[hit, None] * frame.directions_world[hit]
+
+        world_R_pelvis = data.xmat[self._base_id].reshape(3, 3)
+        world_p_pelvis = data.xpos[self._base_id]
+        yaw = np.arctan2(world_R_pelvis[1, 0], world_R_pelvis[0, 0])
+        c, s = np.cos(yaw), np.sin(yaw)
+        world_R_gravity = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        offset = points_world - world_p_pelvis
+        points_gravity = offset @ world_R_gravity  # rows: gravity_R_world @ offset
+        keep = np.all(
+            (points_gravity >= self._crop_min) & (points_gravity <= self._crop_max), axis=1
+        )
+        points_pelvis = offset[keep] @ world_R_pelvis  # rows: pelvis_R_world @ offset
+
+        warnings: list[str] = []
+        n, k = len(points_pelvis), cfg.num_points
+        if n == 0:
+            ahead_world = frame.world_p_camera + cfg.fallback_distance * frame.world_R_camera[:, 0]
+            ahead_pelvis = (ahead_world - world_p_pelvis) @ world_R_pelvis
+            cloud = np.repeat(ahead_pelvis[None], k, axis=0)
+            warnings.append(
+                f"camera: no point inside the crop box {cfg.crop_min}..{cfg.crop_max} "
+                f"({int(hit.sum())} of {hit.size} rays hit); returned {k} copies of the point "
+                f"{cfg.fallback_distance} m ahead of the camera"
+            )
+        elif n < k:
+            cloud = points_pelvis[np.resize(np.arange(n), k)]
+            warnings.append(
+                f"camera: only {n} points survived the crop; padded to {k} by repeating"
+            )
+        elif n == k:
+            cloud = points_pelvis
+        else:
+            import fpsample
+
+            idx = fpsample.bucket_fps_kdline_sampling(
+                points_pelvis, k, h=cfg.fps_tree_height, start_idx=0
+            )
+            cloud = points_pelvis[idx]
+        if cfg.perturbation is not None:
+            cloud = cfg.perturbation.apply(cloud)
+        return np.ascontiguousarray(cloud, dtype=np.float32), warnings
