@@ -188,27 +188,24 @@ def test_empty_view_gives_a_finite_fallback_and_a_warning(table_scene):
 
 def test_perturbation_is_exactly_a_sim3_transform_of_the_clean_cloud(table_scene):
     model, data = table_scene
-    perturbation = CloudPerturbation.sample(
-        np.random.default_rng(4), max_angle_deg=40, max_translation=0.3, scale_range=(0.8, 1.25)
-    )
-    assert perturbation.scale != 1.0
+    rotation = Rotation.from_rotvec([0.3, -0.5, 0.2]).as_matrix()
+    perturbation = CloudPerturbation.from_matrix(rotation, [0.1, -0.2, 0.05], 1.15)
+    np.testing.assert_allclose(perturbation.matrix, rotation, atol=1e-12)
     clean, _ = EgocentricCamera(model).capture(data, np.random.default_rng(0))
     cfg = CameraConfig().with_perturbation(perturbation)
     moved, _ = EgocentricCamera(model, cfg).capture(data, np.random.default_rng(0))
-    R = perturbation.matrix
-    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
-    expected = perturbation.scale * (clean.astype(np.float64) @ R.T + perturbation.translation)
+    expected = 1.15 * (clean.astype(np.float64) @ rotation.T + [0.1, -0.2, 0.05])
     np.testing.assert_allclose(moved, expected, atol=1e-5)
     assert np.abs(moved - clean).max() > 0.05
-
-
-def test_perturbation_sampling_is_seeded_and_bounded():
-    a = CloudPerturbation.sample(np.random.default_rng(0), 10.0, 0.05, (0.9, 1.1))
-    b = CloudPerturbation.sample(np.random.default_rng(0), 10.0, 0.05, (0.9, 1.1))
-    assert a == b
-    angle = np.rad2deg(np.linalg.norm(Rotation.from_matrix(a.matrix).as_rotvec()))
-    assert angle <= 10.0 + 1e-9 and max(map(abs, a.translation)) <= 0.05
-    assert 0.9 <= a.scale <= 1.1
+    # the fallback cloud is perturbed too, so the policy never sees unperturbed points
+    empty = CameraConfig(geomgroups=(5,))
+    fallback, _ = EgocentricCamera(model, empty).capture(data, np.random.default_rng(0))
+    fallback_moved, _ = EgocentricCamera(model, empty.with_perturbation(perturbation)).capture(
+        data, np.random.default_rng(0)
+    )
+    np.testing.assert_allclose(
+        fallback_moved, 1.15 * (fallback @ rotation.T + [0.1, -0.2, 0.05]), atol=1e-5
+    )
 
 
 @pytest.mark.parametrize(

@@ -76,25 +76,17 @@ class CloudPerturbation:
         return self.scale * (points @ self.matrix.T + np.asarray(self.translation))
 
     @classmethod
-    def sample(
-        cls,
-        rng: np.random.Generator,
-        max_angle_deg: float = 30.0,
-        max_translation: float = 0.2,
-        scale_range: tuple[float, float] = (1.0, 1.0),
+    def from_matrix(
+        cls, rotation: np.ndarray, translation, scale: float = 1.0
     ) -> CloudPerturbation:
-        """A random perturbation: rotation about a uniform random axis by an angle uniform in
-        [0, max_angle_deg], translation uniform in the cube [-max_translation, max_translation]^3,
-        scale log-uniform in ``scale_range``."""
-        axis = rng.normal(size=3)
-        axis /= np.linalg.norm(axis)
-        angle = np.deg2rad(rng.uniform(0.0, max_angle_deg))
-        x, y, z, w = Rotation.from_rotvec(axis * angle).as_quat()
+        """From a 3x3 rotation matrix (e.g. one drawn by ``sim.conditions``)."""
+        rotation = np.asarray(rotation, dtype=np.float64)
+        if rotation.shape != (3, 3) or not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-6):
+            raise CameraConfigError(f"rotation must be a 3x3 rotation matrix, got {rotation!r}")
+        x, y, z, w = Rotation.from_matrix(rotation).as_quat()
         q = np.array([w, x, y, z]) * (1.0 if w >= 0 else -1.0)
-        t = rng.uniform(-max_translation, max_translation, size=3)
-        lo, hi = scale_range
-        s = float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if hi > lo else float(lo)
-        return cls(tuple(float(v) for v in q), tuple(float(v) for v in t), s)
+        q /= np.linalg.norm(q)
+        return cls(tuple(float(v) for v in q), tuple(float(v) for v in translation), float(scale))
 
 
 @dataclass(frozen=True)
