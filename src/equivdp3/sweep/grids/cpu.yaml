@@ -1,0 +1,21 @@
+# A reduced grid for a 2-core machine without a GPU: the cpu preset, the two low-data
+# budgets where the paper's claim lives, three encoders (ours, the PointNet it replaces and
+# the blind control, on both tasks), one training seed, 10 seeded episodes per condition.
+name: cpu
+preset: cpu
+tasks:
+  loco_manip:
+    dataset: data/loco_manip.zarr   # relative to --data-root (default: the current directory)
+  pick_place:
+    dataset: data/pick_place.zarr
+encoders: [equivdp3, pointnet, blind]
+budgets: [5, 10]
+seeds: [42]
+conditions: [id, ood, camera]
+episodes: 10
+eval_seed: 0
+runner: sync
+eval_workers: 1
+experts: true
+device: cpu
+train: {}

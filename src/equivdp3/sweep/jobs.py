@@ -1,0 +1,117 @@
+"""The two kinds of sweep job: train one run directory, evaluate one (policy, condition).
+
+Jobs are small picklable dataclasses (they travel to process pools, Ray workers and SLURM
+array tasks). Each knows how to tell from the files on disk whether it is finished, so a
+sweep started twice skips finished work, and each resumes when interrupted: training with
+the trainer's own resume, evaluation with the resumable episode log.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+
+class Job(Protocol):
+    key: str
+
+    def is_done(self) -> bool: ...
+
+    def run(self) -> None: ...
+
+
+def run_dir_of(out: Path, task: str, encoder: str, n_demo: int, seed: int) -> Path:
+    """The run-directory layout of docs/architecture.md under a sweep's ``out``."""
+    return out / "runs" / task / encoder / f"n{n_demo}" / f"seed{seed}"
+
+
+def expert_dir_of(out: Path, task: str) -> Path:
+    return out / "runs" / task / "expert"
+
+
+@dataclass(frozen=True)
+class TrainJob:
+    """Train one cell into ``run_dir`` (resuming a partial run)."""
+
+    run_dir: str
+    task: str
+    encoder: str
+    n_demo: int
+    seed: int
+    dataset: str
+    preset: str
+    device: str = "cpu"
+    overrides: dict[str, Any] = field(default_factory=dict, hash=False)
+
+    @property
+    def key(self) -> str:
+        return f"train/{self.task}/{self.encoder}/n{self.n_demo}/seed{self.seed}"
+
+    def is_done(self) -> bool:
+        from equivdp3.sweep.train_bridge import train_is_done
+
+        return train_is_done(Path(self.run_dir))
+
+    def run(self) -> None:
+        from equivdp3.sweep.train_bridge import run_train
+
+        run_train(self)
+
+
+@dataclass(frozen=True)
+class EvalJob:
+    """Evaluate ``policy`` (a run directory, or ``expert``) on one condition into ``out``."""
+
+    policy: str
+    task: str
+    condition: str
+    episodes: int
+    seed: int
+    out: str
+    runner: str = "sync"
+    workers: int = 1
+    device: str = "cpu"
+    label: str = ""
+
+    @property
+    def key(self) -> str:
+        return f"eval/{self.label or self.task}/{self.condition}"
+
+    def config(self):
+        from equivdp3.eval.config import EvalConfig
+
+        return EvalConfig(
+            policy=self.policy,
+            task=self.task,
+            condition=self.condition,
+            episodes=self.episodes,
+            seed=self.seed,
+            out=self.out,
+            runner=self.runner,
+            workers=self.workers,
+            device=self.device,
+            progress=False,
+        )
+
+    def is_done(self) -> bool:
+        from equivdp3.eval.evaluate import is_complete
+
+        return is_complete(self.config())
+
+    def run(self) -> None:
+        from equivdp3.eval.evaluate import evaluate
+
+        evaluate(self.config())
+
+
+@dataclass(frozen=True)
+class Chain:
+    """Jobs that run in order on one worker: a cell's training, then its evaluations.
+
+    ``num_cpus`` / ``num_gpus`` are what a launcher reserves for the chain."""
+
+    key: str
+    jobs: tuple[Any, ...]
+    num_cpus: float = 1.0
+    num_gpus: float = 0.0

@@ -1,0 +1,48 @@
+"""Local launcher: a process pool on this machine (no Ray, no submitit).
+
+Processes are started with ``spawn`` so each chain gets a fresh interpreter (torch and
+MuJoCo threads do not survive ``fork``); ``jobs`` chains run at once.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Any
+
+from equivdp3.sweep.chain import run_chain
+from equivdp3.sweep.exceptions import LauncherError
+from equivdp3.sweep.jobs import Chain
+from equivdp3.sweep.launchers.base import Launcher
+
+
+class LocalLauncher(Launcher):
+    name = "local"
+
+    def __init__(self, jobs: int = 1) -> None:
+        if not isinstance(jobs, int) or jobs < 1:
+            raise LauncherError(f"local launcher: jobs must be a positive int, got {jobs!r}")
+        self.jobs = jobs
+
+    def describe(self) -> str:
+        return f"local process pool, {self.jobs} chain(s) at once"
+
+    def run(self, chains: list[Chain], state_dir: str) -> list[dict[str, Any]]:
+        if not chains:
+            return []
+        outcomes: dict[str, dict[str, Any]] = {}
+        ctx = mp.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=min(self.jobs, len(chains)), mp_context=ctx) as pool:
+            futures = {pool.submit(run_chain, c, state_dir): c for c in chains}
+            for fut in as_completed(futures):
+                chain = futures[fut]
+                try:
+                    outcomes[chain.key] = fut.result()
+                except Exception as e:  # the worker process died (killed, out of memory)
+                    outcomes[chain.key] = {
+                        "chain": chain.key,
+                        "ok": False,
+                        "jobs": {},
+                        "error": f"worker process failed: {e!r}",
+                    }
+        return [outcomes[c.key] for c in chains]

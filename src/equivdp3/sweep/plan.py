@@ -1,0 +1,101 @@
+"""Expand a grid into chains of jobs: one chain per training cell (train, then one eval per
+condition) and, with ``experts: true``, one eval-only chain per task for the scripted expert.
+
+All evaluations of a grid share ``eval_seed``, so every encoder, budget and seed meets the
+same episode seeds, and ID / OOD / camera share both the checkpoint (the final one) and
+the scenes wherever the condition allows.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from equivdp3.sweep.exceptions import DatasetMissing
+from equivdp3.sweep.grid import Grid
+from equivdp3.sweep.jobs import Chain, EvalJob, TrainJob, expert_dir_of, run_dir_of
+
+
+def plan(
+    grid: Grid,
+    out: Path,
+    data_root: Path,
+    num_cpus: float = 1.0,
+    num_gpus: float = 0.0,
+) -> list[Chain]:
+    out = Path(out).resolve()
+    chains: list[Chain] = []
+    for task, data in grid.tasks.items():
+        dataset = str(data.dataset_path(Path(data_root)))
+        for encoder in grid.encoders:
+            for n_demo in grid.budgets:
+                for seed in grid.seeds_for(n_demo):
+                    run_dir = run_dir_of(out, task, encoder, n_demo, seed)
+                    train = TrainJob(
+                        run_dir=str(run_dir),
+                        task=task,
+                        encoder=encoder,
+                        n_demo=n_demo,
+                        seed=seed,
+                        dataset=dataset,
+                        preset=grid.preset,
+                        device=grid.device,
+                        overrides=dict(grid.train),
+                    )
+                    label = f"{task}/{encoder}/n{n_demo}/seed{seed}"
+                    evals = tuple(
+                        EvalJob(
+                            policy=str(run_dir),
+                            task=task,
+                            condition=c,
+                            episodes=grid.episodes,
+                            seed=grid.eval_seed,
+                            out=str(run_dir / "eval" / c),
+                            runner=grid.runner,
+                            workers=grid.eval_workers,
+                            device=grid.device,
+                            label=label,
+                        )
+                        for c in grid.conditions
+                    )
+                    chains.append(Chain(label, (train, *evals), num_cpus, num_gpus))
+        if grid.experts:
+            edir = expert_dir_of(out, task)
+            evals = tuple(
+                EvalJob(
+                    policy="expert",
+                    task=task,
+                    condition=c,
+                    episodes=grid.episodes,
+                    seed=grid.eval_seed,
+                    out=str(edir / "eval" / c),
+                    runner=grid.runner,
+                    workers=grid.eval_workers,
+                    device=grid.device,
+                    label=f"{task}/expert",
+                )
+                for c in grid.conditions
+            )
+            chains.append(Chain(f"{task}/expert", evals, num_cpus, 0.0))
+    return chains
+
+
+def missing_datasets(grid: Grid, data_root: Path) -> dict[str, Path]:
+    """Tasks whose dataset is absent (training needs it; expert evaluation does not)."""
+    return {
+        task: p
+        for task, d in grid.tasks.items()
+        if not (p := d.dataset_path(Path(data_root))).exists()
+    }
+
+
+def check_datasets(grid: Grid, data_root: Path) -> None:
+    missing = {
+        t: p for t, p in missing_datasets(grid, data_root).items() if not grid.tasks[t].generate
+    }
+    if missing:
+        lines = "; ".join(f"{t}: {p}" for t, p in missing.items())
+        raise DatasetMissing(
+            f"grid {grid.name!r} needs datasets that do not exist ({lines}). Make them with "
+            "`equivdp3 generate` (see README 'Evaluation and sweeps'), point the grid's "
+            "tasks.<task>.dataset at them, or add a tasks.<task>.generate recipe."
+        )

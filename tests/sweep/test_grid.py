@@ -1,0 +1,63 @@
+"""Grids: built-ins load and hold what the issue asks; user files are validated."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from equivdp3.sweep.exceptions import GridError
+from equivdp3.sweep.grid import ENCODERS, load_grid
+from equivdp3.sweep.plan import plan
+
+
+@pytest.mark.parametrize("name", ["paper", "cpu"])
+def test_builtin_grids_have_blind_on_task1_and_camera_everywhere(name):
+    grid = load_grid(name)
+    assert "loco_manip" in grid.tasks and "blind" in grid.encoders
+    assert "camera" in grid.conditions
+    chains = plan(grid, Path("/tmp/unused"), Path("."))
+    evals = [j for c in chains for j in c.jobs if j.key.startswith("eval/")]
+    cells = {(j.task, j.policy) for j in evals}
+    for task, policy in cells:  # every trained cell and the experts see every condition
+        conds = {j.condition for j in evals if (j.task, j.policy) == (task, policy)}
+        assert conds == set(grid.conditions)
+    assert any(j.policy.endswith("/blind/n5/seed42") for j in evals if j.task == "loco_manip")
+
+
+def test_paper_grid_is_the_papers_with_three_low_data_seeds():
+    grid = load_grid("paper")
+    assert grid.encoders == list(ENCODERS)
+    assert grid.budgets == [5, 10, 50, 100]
+    assert grid.episodes == 100 and grid.preset == "paper"
+    assert grid.seeds_for(5) == grid.seeds_for(10) == [42, 43, 44]
+    assert grid.seeds_for(50) == grid.seeds_for(100) == [42]
+    chains = plan(grid, Path("/tmp/unused"), Path("."))
+    trains = [j for c in chains for j in c.jobs if j.key.startswith("train/")]
+    assert len(trains) == 2 * 6 * (3 + 3 + 1 + 1)
+    assert len({j.run_dir for j in trains}) == len(trains)
+    assert all("/runs/" in j.run_dir for j in trains)
+
+
+def test_user_grid_file_and_its_errors(tmp_path):
+    good = tmp_path / "g.yaml"
+    good.write_text(
+        "tasks: {pick_place: {dataset: d.zarr}}\nencoders: [pointnet]\nbudgets: [5]\n"
+        "seeds: [0, 1]\nconditions: [id]\nepisodes: 2\n"
+    )
+    grid = load_grid(good)
+    assert grid.name == "g" and grid.seeds_for(5) == [0, 1]
+    assert grid.tasks["pick_place"].dataset_path(tmp_path) == tmp_path / "d.zarr"
+    for bad, needle in [
+        ("encoders: [pointnett]", "pointnett"),
+        ("budgets: [0]", "budgets"),
+        ("conditions: [dark]", "dark"),
+        ("colour: red", "colour"),
+        ("seeds_per_budget: {7: [1]}", "budget 7"),
+    ]:
+        f = tmp_path / "bad.yaml"
+        f.write_text(good.read_text() + bad + "\n")
+        with pytest.raises(GridError, match=needle):
+            load_grid(f)
+    with pytest.raises(GridError, match="neither a built-in"):
+        load_grid(tmp_path / "absent.yaml")
