@@ -1,6 +1,6 @@
 """Point-cloud encoders behind one interface: (B, N, 3) -> (B, latent_dim)."""
 
-from equivdp3.encoders import blind, pointnet  # noqa: F401  (registers the encoders)
+from equivdp3.encoders import blind, dgcnn, equivdp3, pct, pointnet  # noqa: F401  (registers)
 from equivdp3.encoders.base import PointCloudEncoder, check_points
 from equivdp3.encoders.exceptions import InvalidPointCloud, UnknownEncoder
 from equivdp3.encoders.registry import available, make

@@ -1,0 +1,96 @@
+"""The EquivDP3 encoder (Algorithm 1 of the paper): a SIM(3)-invariant Vector Neuron network."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from equivdp3.encoders.base import PointCloudEncoder
+from equivdp3.encoders.registry import register
+from equivdp3.encoders.vn import VNBlock, VNStdFeature, vn_max_pool
+
+LIFTS = ("covariance", "none")
+
+
+def covariance_lift(centred: torch.Tensor, eps: float = 1e-12) -> torch.Tensor:
+    """Input vector channels for each centred point p: [p, S p / tr S, S^2 p / (tr S)^2].
+
+    S = mean_n p_n p_n^T is the cloud's second-moment matrix. Under p -> s R p it becomes
+    s^2 R S R^T, so every channel maps to s R (channel): equivariant and degree-1 homogeneous,
+    as the VN layers need. Why: with p alone (one channel) every VN feature of a point is a
+    multiple of p and each gate's sign, sign(w_c a_c |p|^2), is the same for every point; the
+    network then collapses to "the farthest point times constants" and, after the LayerNorm,
+    to a constant latent. S p and S^2 p bring the cloud's shape (its principal axes) into each
+    point so the gates become point dependent. centred: (B, N, 3) -> (B, N, 3, 3 channels)."""
+    second = torch.matmul(centred.transpose(1, 2), centred) / centred.shape[1]  # (B, 3, 3)
+    trace = second.diagonal(dim1=1, dim2=2).sum(-1)[:, None, None] + eps
+    s1 = torch.matmul(centred, second) / trace  # row form: (S p)^T = p^T S, S symmetric
+    s2 = torch.matmul(s1, second) / trace
+    return torch.stack([centred, s1, s2], dim=-1)
+
+
+@register("equivdp3")
+class EquivDP3Encoder(PointCloudEncoder):
+    """Mean-centre; lift; 4 x (VN-Linear without bias -> VN-Gate, alpha = 0) at widths
+    32, 64, 128, 128; per-channel max-pool by vector norm; VN-StdFeature (frame from VN blocks
+    128 -> 64 -> 32 -> 3, scalars v_c . e_k, 3 x 128 = 384); LayerNorm(384); Linear 384 -> 128;
+    LayerNorm(128). 130,368 parameters with the default covariance lift (paper: 127k).
+
+    Invariances by construction: translation (centring), rotation (VN layers, invariant
+    StdFeature scalars), scale (the VN part is homogeneous, the StdFeature scalars scale by
+    s^2 and the first LayerNorm divides that factor out), permutation (max-pool).
+    ``layernorm=False`` drops both LayerNorms (the paper's ablation): rotation and translation
+    stay, scale invariance goes. ``ln_eps`` is small because a LayerNorm eps comparable with
+    the descriptor's variance (which is quadratic in the cloud's size) breaks scale invariance.
+
+    ``lift="covariance"`` (default) feeds [p, S p / tr S, S^2 p / (tr S)^2] to the first
+    VN-Linear (see ``covariance_lift``); ``lift="none"`` feeds p alone as Algorithm 1 writes
+    it, which makes the latent input independent once the LayerNorm is on (kept for the
+    record and tested as such)."""
+
+    latent_dim = 128
+    invariances = ("permutation", "rotation", "translation", "scale")
+
+    def __init__(
+        self,
+        latent_dim: int = 128,
+        widths: tuple[int, ...] = (32, 64, 128, 128),
+        frame_widths: tuple[int, ...] = (64, 32),
+        layernorm: bool = True,
+        lift: str = "covariance",
+        alpha: float = 0.0,
+        surrogate_temperature: float | None = 0.1,
+        ln_eps: float = 1e-10,
+    ):
+        super().__init__()
+        if lift not in LIFTS:
+            raise ValueError(f"lift must be one of {LIFTS}, got {lift!r}")
+        if not widths:
+            raise ValueError("widths must name at least one VN block width")
+        self.latent_dim = latent_dim
+        self.layernorm = layernorm
+        self.lift = lift
+        if not layernorm:
+            self.invariances = ("permutation", "rotation", "translation")
+        gate_cfg = {"alpha": alpha, "surrogate_temperature": surrogate_temperature}
+        c_in = 3 if lift == "covariance" else 1
+        blocks: list[nn.Module] = []
+        for c in widths:
+            blocks.append(VNBlock(c_in, c, **gate_cfg))
+            c_in = c
+        self.blocks = nn.Sequential(*blocks)
+        self.std_feature = VNStdFeature(c_in, frame_widths, **gate_cfg)
+        d_inv = self.std_feature.out_features
+        self.norm_in = nn.LayerNorm(d_inv, eps=ln_eps) if layernorm else nn.Identity()
+        self.proj = nn.Linear(d_inv, latent_dim)
+        self.norm_out = nn.LayerNorm(latent_dim) if layernorm else nn.Identity()
+
+    def encode(self, points: torch.Tensor) -> torch.Tensor:
+        centred = points - points.mean(dim=1, keepdim=True)  # translation invariance
+        if self.lift == "covariance":
+            v = covariance_lift(centred)
+        else:
+            v = centred.unsqueeze(-1)  # (B, N, 3, 1)
+        v = vn_max_pool(self.blocks(v))  # (B, 3, C)
+        inv = self.std_feature(v)  # (B, 3C), rotation invariant, degree 2 in scale
+        return self.norm_out(self.proj(self.norm_in(inv)))

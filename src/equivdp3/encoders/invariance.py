@@ -1,0 +1,161 @@
+"""The paper's invariance table, as a function: mean ||f(g P) - f(P)|| / ||f(P)|| per group.
+
+Groups: uniform SO(3) rotations (P -> P R^T), translations uniform in [-1, 1]^3 m
+(P -> P + t), uniform scales log-uniform in [0.5, 2] (P -> s P). Clouds are structured
+scenes (``synthetic.structured_clouds``); transforms are applied in float64 and the result
+cast to float32, so the error measured is the encoder's own float32 error. Encoders are
+freshly initialised from the seed, in eval mode (so pointnet_aug does not rotate)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+
+import torch
+
+from equivdp3.encoders.exceptions import InvalidPointCloud
+from equivdp3.encoders.pointnet import random_rotations
+from equivdp3.encoders.registry import available, make
+from equivdp3.encoders.synthetic import random_scales, random_translations, structured_clouds
+
+GROUPS = ("rotation", "translation", "scale")
+
+# (row label as in the paper, registry name, config). The first two and the last are the
+# paper's rows; the others are this project's extra baselines.
+DEFAULT_ROWS: tuple[tuple[str, str, dict], ...] = (
+    ("EquivDP3 (ours)", "equivdp3", {}),
+    ("PointNet", "pointnet", {}),
+    ("PointNet+Aug", "pointnet_aug", {}),
+    ("DGCNN", "dgcnn", {}),
+    ("PCT", "pct", {}),
+    ("Ours, no LayerNorm", "equivdp3", {"layernorm": False}),
+)
+
+PAPER_PARAMETERS = {
+    "equivdp3": 127_000,
+    "pointnet": 76_000,
+    "pointnet_aug": 76_000,
+    "dgcnn": 117_000,
+    "pct": 282_000,
+    "blind": 0,
+}
+
+
+@dataclass(frozen=True)
+class InvarianceResult:
+    """Relative latent errors of one encoder: mean and max over the trials, per group."""
+
+    label: str
+    encoder: str
+    config: dict
+    trials: int
+    num_points: int
+    rotation: float
+    translation: float
+    scale: float
+    rotation_max: float
+    translation_max: float
+    scale_max: float
+
+
+def seeded_encoder(name: str, seed: int, device: str | torch.device = "cpu", **cfg):
+    """make(name, **cfg) with weights drawn from ``seed`` (the global RNG is left untouched)."""
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        encoder = make(name, **cfg)
+    return encoder.to(device)
+
+
+def _encode(encoder, clouds: torch.Tensor, chunk: int) -> torch.Tensor:
+    return torch.cat([encoder(c) for c in clouds.split(chunk)])
+
+
+def _relative_error(z: torch.Tensor, z_ref: torch.Tensor) -> torch.Tensor:
+    return (z - z_ref).norm(dim=1) / z_ref.norm(dim=1).clamp_min(1e-30)
+
+
+def run_invariance_check(
+    trials: int = 100,
+    num_points: int = 1024,
+    seed: int = 0,
+    device: str = "cpu",
+    rows: tuple[tuple[str, str, dict], ...] = DEFAULT_ROWS,
+) -> list[InvarianceResult]:
+    """One result per row: each trial is its own cloud and its own random transform."""
+    if trials < 1:
+        raise ValueError(f"trials must be >= 1, got {trials}")
+    if num_points < 1:
+        raise InvalidPointCloud(f"num_points must be >= 1, got {num_points}")
+    g = torch.Generator().manual_seed(seed)
+    clouds64 = structured_clouds(trials, num_points, g)
+    rot = random_rotations(trials, dtype=torch.float64, generator=g)
+    trans = random_translations(trials, g)
+    scale = random_scales(trials, g)
+    variants = {
+        "identity": clouds64,
+        "rotation": clouds64 @ rot.transpose(1, 2),
+        "translation": clouds64 + trans[:, None, :],
+        "scale": clouds64 * scale[:, None, None],
+    }
+    inputs = {k: v.to(device=device, dtype=torch.float32) for k, v in variants.items()}
+    chunk = max(1, 4096 // num_points)  # small chunks: dgcnn and pct are O(N^2) in memory
+    results = []
+    for label, name, cfg in rows:
+        encoder = seeded_encoder(name, seed, device, **cfg).float().eval()
+        if encoder.latent_dim == 0:
+            raise ValueError(f"{name!r} has latent width 0: a relative error is undefined")
+        with torch.inference_mode():
+            z_ref = _encode(encoder, inputs["identity"], chunk)
+            errors = {
+                grp: _relative_error(_encode(encoder, inputs[grp], chunk), z_ref) for grp in GROUPS
+            }
+        results.append(
+            InvarianceResult(
+                label=label,
+                encoder=name,
+                config=dict(cfg),
+                trials=trials,
+                num_points=num_points,
+                **{grp: float(e.mean()) for grp, e in errors.items()},
+                **{f"{grp}_max": float(e.max()) for grp, e in errors.items()},
+            )
+        )
+    return results
+
+
+def format_results(results: list[InvarianceResult], fmt: str = "md") -> str:
+    """A Markdown table (| Encoder | Rotation | Translation | Scale |, mean relative error)
+    or a JSON list of the full results."""
+    if fmt == "json":
+        return json.dumps([asdict(r) for r in results], indent=2)
+    if fmt != "md":
+        raise ValueError(f"format must be 'md' or 'json', got {fmt!r}")
+    lines = ["| Encoder | Rotation | Translation | Scale |", "|---|---|---|---|"]
+    for r in results:
+        lines.append(f"| {r.label} | {r.rotation:.1e} | {r.translation:.1e} | {r.scale:.1e} |")
+    if results:
+        r = results[0]
+        lines.append("")
+        lines.append(
+            f"Mean over {r.trials} random transforms of structured clouds, "
+            f"{r.num_points} points, float32."
+        )
+    return "\n".join(lines)
+
+
+def encoder_table() -> str:
+    """One Markdown row per registered encoder: parameters (and the paper's), latent width,
+    invariances by construction."""
+    lines = [
+        "| Encoder | Parameters | Paper | Latent | Invariant by construction to |",
+        "|---|---|---|---|---|",
+    ]
+    for name in available():
+        enc = seeded_encoder(name, 0)
+        paper = PAPER_PARAMETERS.get(name)
+        paper_s = "-" if paper is None else f"{paper // 1000}k" if paper else "0"
+        lines.append(
+            f"| {name} | {enc.num_parameters():,} | {paper_s} | {enc.latent_dim} | "
+            f"{', '.join(enc.invariances)} |"
+        )
+    return "\n".join(lines)

@@ -1,0 +1,166 @@
+"""Vector Neuron (VN) layers: reusable SO(3)-equivariant building blocks.
+
+Layout (channels last): a VN feature is a tensor ``V`` of shape (B, N, 3, C): for each of
+N points, C channels, each a 3-vector along dim -2 (after pooling the point dim is gone:
+(B, 3, C)). A rotation R acts on every channel vector, ``V -> R V`` along dim -2 (the paper
+writes the row form V R^T). A layer f is *equivariant* when f(R V) = R f(V) and *invariant*
+when f(R V) = f(V).
+
+Every layer here is also homogeneous in a uniform scale s > 0: VNLinear and VNGate map
+s V -> s f(V) (degree 1), VNStdFeature maps s V -> s^2 f(V) (degree 2). That is what lets a
+single LayerNorm on the invariant descriptor make the whole encoder scale invariant.
+
+Channels last makes each channel mix one plain GEMM over a contiguous (B * N * 3, C) view
+(``F.linear``), for all points and all three spatial columns at once; nothing loops over
+points and nothing is copied to re-layout.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+
+def _gate(
+    v: torch.Tensor, q: torch.Tensor, alpha: float, temperature: float | None, eps: float
+) -> torch.Tensor:
+    """The VN-Gate rule (see VNGate) for features v and directions q of the same shape."""
+    dot = torch.linalg.vecdot(v, q, dim=-2).unsqueeze(-2)  # (..., 1, C), rotation invariant
+    gate = (dot >= 0).to(v.dtype)
+    if temperature is not None and torch.is_grad_enabled() and v.requires_grad:
+        norms = v.norm(dim=-2, keepdim=True) * q.norm(dim=-2, keepdim=True)
+        soft = torch.sigmoid(dot / (norms + eps) / temperature)
+        gate = gate + (soft - soft.detach())  # value: hard gate; gradient: soft surrogate
+    if alpha:
+        gate = alpha + (1.0 - alpha) * gate
+    return v * gate
+
+
+class VNLinear(nn.Module):
+    """VN-Linear: V' = W V with W in R^{C_out x C_in}, applied identically to the three spatial
+    columns and with no bias (a bias vector would not rotate with the input).
+
+    Equivariant: W (R V) = R (W V) because W mixes channels and R mixes coordinates.
+    Degree-1 homogeneous in scale."""
+
+    def __init__(self, in_channels: int, out_channels: int):
+        super().__init__()
+        if in_channels < 1 or out_channels < 1:
+            raise ValueError(
+                f"VNLinear needs positive channel counts, got {in_channels} -> {out_channels}"
+            )
+        self.weight = nn.Parameter(torch.empty(out_channels, in_channels))
+        # He init, std sqrt(2 / C_in): |W v|^2 ~ 2 |v|^2 and the gate keeps about half the
+        # channels, so feature norms stay O(|p|) through depth (a shrinking init would push the
+        # degree-2 invariants below the LayerNorm eps and cost scale invariance).
+        nn.init.normal_(self.weight, std=math.sqrt(2.0 / in_channels))
+
+    def forward(self, v: torch.Tensor) -> torch.Tensor:
+        return F.linear(v, self.weight)
+
+
+class VNGate(nn.Module):
+    """VN-Gate (the paper's directional hard gate): a learned direction per channel
+    q = W_q V (channel mixing), then
+
+        VNGate(v) = v          if v . q >= 0
+                    alpha * v  otherwise          (alpha = 0: a hard gate)
+
+    v . q is an inner product of two vectors that rotate together, hence invariant, so the
+    output rotates with v (equivariant); the sign of v . q does not change under a uniform
+    scale, so the gate is degree-1 homogeneous.
+
+    With alpha = 0 the forward value is a step function of q, so W_q would never receive a
+    gradient. ``surrogate_temperature`` (tau) adds a straight-through gradient: the forward
+    value is exactly the hard gate, the backward pass uses
+    sigmoid(cos(v, q) / tau), cos = v . q / (|v| |q| + eps), which is itself rotation and scale
+    invariant. ``surrogate_temperature=None`` gives the pure hard gate (W_q frozen in effect).
+    """
+
+    def __init__(
+        self,
+        channels: int,
+        alpha: float = 0.0,
+        surrogate_temperature: float | None = 0.1,
+        eps: float = 1e-12,
+    ):
+        super().__init__()
+        if not 0.0 <= alpha < 1.0:
+            raise ValueError(f"VNGate alpha must lie in [0, 1), got {alpha}")
+        if surrogate_temperature is not None and surrogate_temperature <= 0:
+            raise ValueError(
+                f"surrogate_temperature must be positive or None, got {surrogate_temperature}"
+            )
+        self.direction = VNLinear(channels, channels)
+        self.alpha = alpha
+        self.surrogate_temperature = surrogate_temperature
+        self.eps = eps
+
+    def forward(self, v: torch.Tensor) -> torch.Tensor:
+        return _gate(v, self.direction(v), self.alpha, self.surrogate_temperature, self.eps)
+
+
+class VNBlock(nn.Module):
+    """VN-Linear followed by VN-Gate: one of the encoder's four per-point blocks.
+
+    Computed as y = W v and q = W_q y = (W_q W) v: two GEMMs on the block input, which is
+    cheaper than W_q applied to y whenever C_in < C_out, and keeps y and q contiguous."""
+
+    def __init__(self, in_channels: int, out_channels: int, **gate_cfg):
+        super().__init__()
+        self.linear = VNLinear(in_channels, out_channels)
+        self.gate = VNGate(out_channels, **gate_cfg)
+
+    def forward(self, v: torch.Tensor) -> torch.Tensor:
+        w = self.linear.weight
+        g = self.gate
+        y = F.linear(v, w)
+        q = F.linear(v, g.direction.weight @ w)
+        return _gate(y, q, g.alpha, g.surrogate_temperature, g.eps)
+
+
+def vn_max_pool(v: torch.Tensor) -> torch.Tensor:
+    """Per-channel max-pool by vector norm: (B, N, 3, C) -> (B, 3, C).
+
+    For each channel keep the vector of the point with the largest norm (a gather, so the
+    pooled vector is one of the inputs and rotates with them). Norms are invariant, so the
+    chosen point does not change under rotation or scale; the result is invariant to the
+    order of the points and equivariant / degree-1 homogeneous in the cloud."""
+    sq_norm = (v * v).sum(dim=-2)  # (B, N, C)
+    idx = sq_norm.argmax(dim=1)  # (B, C)
+    idx = idx[:, None, None, :].expand(-1, 1, v.shape[-2], -1)
+    return v.gather(1, idx).squeeze(1)
+
+
+class VNStdFeature(nn.Module):
+    """VN-StdFeature: invariant scalars from an equivariant frame learned from the features.
+
+    A small VN network (VNBlock widths ``frame_widths``, then VN-Linear to 3 channels) maps the
+    pooled features V (B, 3, C) to a frame E (B, 3, 3) of three equivariant vectors e_1..e_3
+    (column k is e_k).
+    The output is every channel projected on the frame, s_{c,k} = v_c . e_k, flattened to
+    (B, 3C). Under a rotation both v_c and e_k rotate, so s is invariant; under a scale s both
+    are degree 1, so the scalars are degree-2 homogeneous."""
+
+    def __init__(self, channels: int, frame_widths: tuple[int, ...] = (64, 32), **gate_cfg):
+        super().__init__()
+        blocks: list[nn.Module] = []
+        c_in = channels
+        for c in frame_widths:
+            blocks.append(VNBlock(c_in, c, **gate_cfg))
+            c_in = c
+        self.frame_net = nn.Sequential(*blocks)
+        self.to_frame = VNLinear(c_in, 3)
+        self.out_features = 3 * channels
+
+    def frame(self, v: torch.Tensor) -> torch.Tensor:
+        """The learned equivariant frame E (B, 3, 3): column k is e_k."""
+        return self.to_frame(self.frame_net(v))
+
+    def forward(self, v: torch.Tensor) -> torch.Tensor:
+        e = self.frame(v)  # (B, 3, 3)
+        s = torch.matmul(v.transpose(-1, -2), e)  # (B, C, 3): s[b, c, k] = v_c . e_k
+        return s.flatten(1)
