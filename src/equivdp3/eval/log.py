@@ -1,0 +1,99 @@
+"""The resumable episode log ``episodes.jsonl``: one ``EpisodeRecord`` per line.
+
+Each record is appended whole (one write + fsync, ``equivdp3.io.append_jsonl``), so after a
+kill the file holds complete records only (a torn last line is dropped and repaired on the
+next append). On resume every record must belong to this evaluation: the same policy_id,
+task and condition, and the scene seed the seed schedule gives its episode index; anything
+else is refused rather than mixed in. Episodes already present are not run again, and a
+duplicated episode index is refused, so a resumed log has no lost and no duplicated episodes.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from equivdp3.eval.exceptions import EvalLocked, RecordMismatch
+from equivdp3.eval.seeds import episode_seeds
+from equivdp3.io import append_jsonl, read_jsonl
+from equivdp3.records import EpisodeRecord
+
+
+@dataclass(frozen=True)
+class LogIdentity:
+    task: str
+    condition: str
+    policy_id: str
+    seed: int  # the evaluation seed the episode seeds derive from
+
+
+class EpisodeLog:
+    def __init__(self, path: Path, identity: LogIdentity) -> None:
+        self.path = Path(path)
+        self.identity = identity
+
+    def load(self) -> dict[int, EpisodeRecord]:
+        """The episodes already logged, by index; raises RecordMismatch on a foreign record."""
+        if not self.path.exists():
+            return {}
+        out: dict[int, EpisodeRecord] = {}
+        ident = self.identity
+        for line_no, raw in enumerate(read_jsonl(self.path), start=1):
+            rec = EpisodeRecord.from_json(raw)
+            where = f"{self.path} line {line_no} (episode {rec.episode})"
+            for field_name in ("policy_id", "task", "condition"):
+                got, want = getattr(rec, field_name), getattr(ident, field_name)
+                if got != want:
+                    raise RecordMismatch(
+                        f"{where}: {field_name} is {got!r}, this evaluation's is {want!r}. "
+                        "The file belongs to another evaluation: pass another --out, or move "
+                        "the file away to start afresh."
+                    )
+            want_seed = episode_seeds(ident.seed, rec.episode).scene
+            if rec.seed != want_seed:
+                raise RecordMismatch(
+                    f"{where}: scene seed {rec.seed}, but --seed {ident.seed} gives {want_seed} "
+                    "for this episode; the file was written with another --seed. Use that "
+                    "seed or another --out."
+                )
+            if rec.episode in out:
+                raise RecordMismatch(
+                    f"{where}: episode {rec.episode} is logged twice; two evaluations wrote "
+                    "into one file. Remove the duplicate lines or start afresh."
+                )
+            out[rec.episode] = rec
+        return out
+
+    def append(self, record: EpisodeRecord) -> None:
+        append_jsonl(self.path, record.to_json())
+
+
+class OutputLock:
+    """An exclusive ``flock`` on ``<out>/.lock``: two evaluations never append to one log.
+    The kernel drops the lock when the holder dies, so a killed evaluation never blocks."""
+
+    def __init__(self, out: Path) -> None:
+        self.path = Path(out) / ".lock"
+        self._fd: int | None = None
+
+    def __enter__(self) -> OutputLock:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise EvalLocked(
+                f"{self.path.parent} is being evaluated by another process right now; wait for "
+                "it or pass another --out"
+            ) from None
+        self._fd = fd
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._fd is not None:
+            fcntl.flock(self._fd, fcntl.LOCK_UN)
+            os.close(self._fd)
+            self._fd = None

@@ -1,0 +1,148 @@
+"""One process's evaluation machinery: its own environment and policy, built once, then
+one call per episode.
+
+Episode ``i`` resets the planner's noise generator to the episode's planner seed and the
+environment to its scene seed (``eval.seeds``), so the record does not depend on which
+worker ran it or on what ran before. Video episodes stream rendered frames (every
+``VIDEO_STRIDE``-th control step) straight into an mp4 written beside the log, atomically.
+"""
+
+from __future__ import annotations
+
+import inspect
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from equivdp3.eval.seeds import episode_seeds
+from equivdp3.records import EpisodeRecord
+
+VIDEO_STRIDE = 2  # 50 Hz control -> 25 fps video
+
+
+def video_path(video_dir: Path, episode: int) -> Path:
+    return Path(video_dir) / f"episode_{episode:04d}.mp4"
+
+
+@dataclass(frozen=True)
+class WorkerSpec:
+    """Everything a worker needs to build its env and policy (picklable, for spawn)."""
+
+    kind: str  # "expert" | "planner"
+    task: str
+    condition: str
+    policy_dir: str | None
+    policy_id: str
+    seed: int
+    runner: str = "sync"
+    device: str = "cpu"
+    max_steps: int | None = None
+    video: int = 0
+    video_dir: str = "videos"
+    threads: int | None = None  # torch intra-op threads in a parallel worker
+
+
+class EpisodeWorker:
+    def __init__(self, spec: WorkerSpec) -> None:
+        from equivdp3 import sim
+
+        self.spec = spec
+        if spec.threads is not None:
+            import torch
+
+            torch.set_num_threads(spec.threads)
+        self.env = sim.make(spec.task, spec.condition)
+        if spec.kind == "expert":
+            from equivdp3 import experts
+
+            self.policy = experts.make(spec.task, self.env)
+        else:
+            from equivdp3.policy.planner import DP3Planner
+
+            self.policy = DP3Planner.from_pretrained(spec.policy_dir, device=spec.device)
+
+    def _seed_policy(self, planner_seed: int) -> None:
+        """reset(seed=...) where the policy takes a seed (the planner re-seeds its DDIM noise
+        generator; the runner's own reset() then keeps it). Scripted experts are
+        deterministic given the scene and take no seed."""
+        reset = self.policy.reset
+        if "seed" in inspect.signature(reset).parameters:
+            reset(seed=planner_seed)
+        else:
+            reset()
+
+    def run(self, episode: int) -> EpisodeRecord:
+        from equivdp3.sim.runners import run_episode
+
+        spec = self.spec
+        seeds = episode_seeds(spec.seed, episode)
+        self._seed_policy(seeds.planner)
+        if episode < spec.video:
+            with _VideoWriter(video_path(Path(spec.video_dir), episode)) as video:
+                result = run_episode(
+                    self.env,
+                    self.policy,
+                    seed=seeds.scene,
+                    runner=spec.runner,
+                    max_steps=spec.max_steps,
+                    on_frame=video.on_frame,
+                )
+        else:
+            result = run_episode(
+                self.env,
+                self.policy,
+                seed=seeds.scene,
+                runner=spec.runner,
+                max_steps=spec.max_steps,
+            )
+        return EpisodeRecord(
+            episode=episode,
+            seed=seeds.scene,
+            task=spec.task,
+            condition=spec.condition,
+            policy_id=spec.policy_id,
+            success=bool(result.success),
+            failure_reason=result.failure_reason,
+            length=int(result.length),
+            subgoals={k: (None if v is None else int(v)) for k, v in result.subgoals.items()},
+            chunk_latency_ms=[float(x) for x in result.chunk_latency_ms],
+            stalls=int(result.stalls),
+            clipped=int(result.clipped),
+            num_envs=1,
+            runner=result.runner,
+        )
+
+    def close(self) -> None:
+        close = getattr(self.env, "close", None)
+        if close is not None:
+            close()
+
+
+class _VideoWriter:
+    """Streams frames into ``<path>.tmp.mp4`` and renames it to ``path`` on success."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self.tmp = self.path.with_name(f".{self.path.stem}.tmp.mp4")
+        self._writer = None
+
+    def __enter__(self) -> _VideoWriter:
+        import imageio.v2 as imageio
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._writer = imageio.get_writer(
+            self.tmp, fps=50 // VIDEO_STRIDE, codec="libx264", macro_block_size=1
+        )
+        return self
+
+    def on_frame(self, step: int, env, obs) -> None:
+        if step % VIDEO_STRIDE == 0:
+            self._writer.append_data(env.render())
+        return None
+
+    def __exit__(self, exc_type, *exc) -> None:
+        self._writer.close()
+        if exc_type is None:
+            os.replace(self.tmp, self.path)
+        elif self.tmp.exists():
+            self.tmp.unlink()
