@@ -1,0 +1,187 @@
+"""Figures as PNG and PDF, drawn with matplotlib's object API on the Agg canvas.
+
+No pyplot and no global backend switch: each figure gets its own ``FigureCanvasAgg``, so a
+report can be built in any process (a laptop, a headless node, a test) without side effects.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from equivdp3.analysis.behaviour import Latency
+from equivdp3.analysis.cells import CellKey, Cells
+from equivdp3.analysis.labels import (
+    EXPERT,
+    LATENCY_BUDGET_MS,
+    SUBGOAL_LABELS,
+    budgets_order,
+    condition_label,
+    encoder_label,
+    order_conditions,
+    order_encoders,
+    order_tasks,
+    task_title,
+)
+
+COLORS: dict[str, str] = {
+    "equivdp3": "#1b9e9e",  # teal, as in the paper
+    "pointnet": "#d95f02",
+    "pointnet_aug": "#7570b3",
+    "dgcnn": "#e7298a",
+    "pct": "#66a61e",
+    "blind": "#666666",
+    "expert": "#000000",
+}
+
+
+def _save(fig: Figure, out_dir: Path, stem: str) -> list[Path]:
+    FigureCanvasAgg(fig)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for ext in ("png", "pdf"):
+        path = out_dir / f"{stem}.{ext}"
+        fig.savefig(path, dpi=150, bbox_inches="tight")
+        paths.append(path)
+    return paths
+
+
+def _color(encoder: str, i: int) -> str:
+    return COLORS.get(encoder, f"C{i % 10}")
+
+
+def success_vs_demos(cells: Cells, out_dir: Path) -> list[Path]:
+    """The paper's main figure: success vs n_demo, one panel per (condition, task)."""
+    trained = {k: c for k, c in cells.items() if k.n_demo is not None}
+    tasks = order_tasks({k.task for k in trained})
+    conditions = order_conditions({k.condition for k in trained})
+    encoders = order_encoders({k.encoder for k in trained})
+    fig = Figure(figsize=(4.2 * len(tasks), 3.2 * len(conditions)))
+    axes = fig.subplots(len(conditions), len(tasks), squeeze=False, sharey=True)
+    for r, cond in enumerate(conditions):
+        for c, task in enumerate(tasks):
+            ax = axes[r][c]
+            budgets = budgets_order({k.n_demo for k in trained if k.task == task})
+            for i, enc in enumerate(encoders):
+                pts = [
+                    (n, trained[CellKey(task, enc, n, cond)])
+                    for n in budgets
+                    if CellKey(task, enc, n, cond) in trained
+                ]
+                if not pts:
+                    continue
+                ax.errorbar(
+                    [n for n, _ in pts],
+                    [cell.pct for _, cell in pts],
+                    yerr=[cell.half_width_pct for _, cell in pts],
+                    marker="o",
+                    capsize=3,
+                    color=_color(enc, i),
+                    linestyle="--" if enc == "blind" else "-",
+                    label=encoder_label(enc),
+                )
+            expert = cells.get(CellKey(task, EXPERT, None, cond))
+            if expert is not None:
+                ax.axhline(expert.pct, color="black", linestyle=":", label=encoder_label(EXPERT))
+            ax.set_xscale("log")
+            if budgets:
+                ax.set_xticks(budgets)
+                ax.set_xticklabels([str(b) for b in budgets])
+            ax.set_ylim(-3, 103)
+            ax.set_title(f"{task_title(task)}, {condition_label(cond)}", fontsize=9)
+            ax.grid(alpha=0.3)
+            if r == len(conditions) - 1:
+                ax.set_xlabel("demonstrations")
+            if c == 0:
+                ax.set_ylabel("success (%)")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    for row in axes:
+        for ax in row:
+            for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+                if lab not in labels:
+                    handles.append(h)
+                    labels.append(lab)
+    fig.legend(
+        handles,
+        labels,
+        loc="lower center",
+        ncol=min(len(labels), 7),
+        fontsize=8,
+        bbox_to_anchor=(0.5, -0.02),
+    )
+    fig.subplots_adjust(bottom=0.18 if len(conditions) == 1 else 0.1)
+    return _save(fig, out_dir, "success_vs_demos")
+
+
+def subgoal_bars(
+    cells: Cells, rates: dict[CellKey, dict[str, float | None]], out_dir: Path
+) -> list[Path]:
+    """Per task, ID: grouped bars (subgoal x encoder), one panel per budget."""
+    paths: list[Path] = []
+    for task in order_tasks({k.task for k in cells if k.n_demo is not None}):
+        keys = [k for k in cells if k.task == task and k.condition == "id" and k.n_demo]
+        if not keys:
+            continue
+        budgets = budgets_order({k.n_demo for k in keys})
+        encoders = order_encoders({k.encoder for k in keys})
+        names = list(rates[keys[0]])
+        fig = Figure(figsize=(3.6 * len(budgets), 3.0))
+        axes = fig.subplots(1, len(budgets), squeeze=False, sharey=True)[0]
+        width = 0.8 / max(len(encoders), 1)
+        for ax, n in zip(axes, budgets, strict=True):
+            for i, enc in enumerate(encoders):
+                r = rates.get(CellKey(task, enc, n, "id"))
+                if r is None:
+                    continue
+                xs = [j + (i - (len(encoders) - 1) / 2) * width for j in range(len(names))]
+                ax.bar(
+                    xs,
+                    [r[nm] or 0.0 for nm in names],
+                    width,
+                    color=_color(enc, i),
+                    label=encoder_label(enc),
+                )
+            ax.set_xticks(range(len(names)))
+            ax.set_xticklabels([SUBGOAL_LABELS.get(nm, nm) for nm in names])
+            ax.set_title(f"ID, n = {n}", fontsize=9)
+            ax.set_ylim(0, 105)
+            ax.grid(axis="y", alpha=0.3)
+        axes[0].set_ylabel("reached (%)")
+        fig.suptitle(f"{task_title(task)}: subgoals reached", fontsize=10)
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(
+            handles,
+            labels,
+            loc="lower center",
+            ncol=len(labels),
+            fontsize=8,
+            bbox_to_anchor=(0.5, -0.08),
+        )
+        paths += _save(fig, out_dir, f"subgoals_{task}")
+    return paths
+
+
+def latency_bars(latency: dict[str, Latency], out_dir: Path) -> list[Path]:
+    """Median per-chunk latency per encoder (whiskers p10-p90) against the 160 ms budget."""
+    encoders = list(latency)
+    fig = Figure(figsize=(1.2 * len(encoders) + 2, 3.0))
+    ax = fig.subplots()
+    med = [latency[e].median_ms for e in encoders]
+    lo = [latency[e].median_ms - latency[e].p10_ms for e in encoders]
+    hi = [latency[e].p90_ms - latency[e].median_ms for e in encoders]
+    ax.bar(
+        range(len(encoders)),
+        med,
+        yerr=[lo, hi],
+        capsize=3,
+        color=[_color(e, i) for i, e in enumerate(encoders)],
+    )
+    ax.axhline(LATENCY_BUDGET_MS, color="black", linestyle="--", label="160 ms budget")
+    ax.set_xticks(range(len(encoders)))
+    ax.set_xticklabels([encoder_label(e) for e in encoders], rotation=20, fontsize=8)
+    ax.set_ylabel("median ms per chunk")
+    ax.set_title("Planner latency, single-environment runs", fontsize=9)
+    ax.legend(fontsize=8)
+    return _save(fig, out_dir, "latency")

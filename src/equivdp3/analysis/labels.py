@@ -1,0 +1,89 @@
+"""Canonical names, display labels and orderings used by every table and figure.
+
+The order of encoders follows the paper's main table, so rows and columns line up with it.
+"""
+
+from __future__ import annotations
+
+TASKS: tuple[str, ...] = ("loco_manip", "pick_place")
+TASK_LABELS: dict[str, str] = {"loco_manip": "Task 1", "pick_place": "Task 2"}
+TASK_TITLES: dict[str, str] = {
+    "loco_manip": "Task 1 (loco-manipulation)",
+    "pick_place": "Task 2 (pick-and-place)",
+}
+
+CONDITIONS: tuple[str, ...] = ("id", "ood", "camera")
+CONDITION_LABELS: dict[str, str] = {"id": "ID", "ood": "OOD", "camera": "Camera"}
+
+SIGHTED: tuple[str, ...] = ("equivdp3", "pointnet", "pointnet_aug", "dgcnn", "pct")
+BLIND = "blind"
+EXPERT = "expert"
+ENCODERS: tuple[str, ...] = (*SIGHTED, BLIND)
+ENCODER_LABELS: dict[str, str] = {
+    "equivdp3": "EquivDP3 (ours)",
+    "pointnet": "PointNet",
+    "pointnet_aug": "PointNet+Aug",
+    "dgcnn": "DGCNN",
+    "pct": "PCT",
+    "blind": "Blind",
+    "expert": "Expert (scripted)",
+}
+
+BUDGETS: tuple[int, ...] = (5, 10, 50, 100)
+LOW_DATA: tuple[int, ...] = (5, 10)
+HIGH_DATA: tuple[int, ...] = (50, 100)
+
+SUBGOALS: dict[str, tuple[str, ...]] = {
+    "loco_manip": ("sg1", "sg2", "sg3", "sg4"),
+    "pick_place": ("pick", "place"),
+}
+SUBGOAL_LABELS: dict[str, str] = {
+    "sg1": "SG1",
+    "sg2": "SG2",
+    "sg3": "SG3",
+    "sg4": "SG4",
+    "pick": "pick",
+    "place": "place",
+}
+
+#: 8 executed steps per chunk at 50 Hz: a planner call must return within 160 ms.
+LATENCY_BUDGET_MS = 160.0
+
+
+def _ordered(names, canonical: tuple[str, ...]) -> list[str]:
+    """Known names in canonical order, then unknown ones alphabetically."""
+    names = set(names)
+    return [n for n in canonical if n in names] + sorted(names - set(canonical))
+
+
+def order_encoders(names) -> list[str]:
+    return _ordered(names, (*ENCODERS, EXPERT))
+
+
+def order_tasks(names) -> list[str]:
+    return _ordered(names, TASKS)
+
+
+def order_conditions(names) -> list[str]:
+    return _ordered(names, CONDITIONS)
+
+
+def encoder_label(name: str) -> str:
+    return ENCODER_LABELS.get(name, name)
+
+
+def task_label(name: str) -> str:
+    return TASK_LABELS.get(name, name)
+
+
+def condition_label(name: str) -> str:
+    return CONDITION_LABELS.get(name, name)
+
+
+def budgets_order(values) -> list[int]:
+    """Budgets ascending, ignoring None (experts have no budget)."""
+    return sorted(v for v in values if v is not None)
+
+
+def task_title(name: str) -> str:
+    return TASK_TITLES.get(name, name)
