@@ -16,3 +16,7 @@ class LocomotionPolicyError(ValueError):
 
 class LocomotionConfigError(ValueError):
     """A locomotion configuration or command value is out of its valid range."""
+
+
+class RobotConfigError(ValueError):
+    """A robot-layer config (IK, PD, leg controller) has an invalid field."""

@@ -1,0 +1,173 @@
+"""PINK differential IK for the two G1 arms (the arm half of the paper's Algorithm 2).
+
+A fixed-base pinocchio model rooted at the pelvis (from the package's URDF), with the legs
+and the waist locked, leaves the 14 arm joints. Each 50 Hz step solves one QP (pink):
+
+    min_v  sum_i || J_i v + k e_i ||^2_{W_i} + w_post || v + (q - q_post)/dt ||^2
+    s.t.   q + v dt within joint limits,  |v| <= velocity limits
+
+with frame tasks on ``left/right_wrist_yaw_link`` (position cost 1.0, orientation 0.5) and a
+posture task (0.01) towards the default arm pose, then integrates q <- q + v dt. The IK state
+is its own commanded q, started from the measured arm at reset, so holding a target holds q.
+
+Unreachable targets give the closest feasible pose (the QP trades the costs inside the
+limits); a non-finite target keeps the previous one; a failed solve keeps q. Never an
+exception, never NaN.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from equivdp3.robot import g1
+from equivdp3.robot.exceptions import RobotConfigError
+
+
+@dataclass(frozen=True)
+class ArmIKConfig:
+    position_cost: float = 1.0
+    orientation_cost: float = 0.5
+    posture_cost: float = 0.01
+    solver: str = "daqp"
+    dt: float = 0.02  # one solve per 50 Hz control step
+    lm_damping: float = 1e-6
+
+    def __post_init__(self) -> None:
+        for name in ("position_cost", "orientation_cost", "posture_cost", "dt"):
+            if not getattr(self, name) > 0:
+                raise RobotConfigError(f"ArmIKConfig.{name} must be > 0, got {getattr(self, name)}")
+        if self.solver not in ("daqp", "proxqp", "osqp", "quadprog"):
+            raise RobotConfigError(
+                f"ArmIKConfig.solver must be a qpsolvers name (daqp, proxqp, ...), "
+                f"got {self.solver!r}"
+            )
+
+
+def _se3_to_matrix(se3) -> np.ndarray:
+    return np.asarray(se3.homogeneous, dtype=np.float64)
+
+
+class ArmIK:
+    """Both wrists to targets given as 4x4 ``pelvis_T_wrist`` matrices (IK model frame)."""
+
+    def __init__(self, config: ArmIKConfig | None = None) -> None:
+        import pink
+        import pinocchio as pin
+
+        from equivdp3.robot.assets import g1_assets
+
+        self.config = config or ArmIKConfig()
+        self._pin = pin
+        self._pink = pink
+        full = pin.buildModelFromUrdf(str(g1_assets().urdf))
+        q_full = pin.neutral(full)
+        default = dict(zip(g1.JOINTS, g1.DEFAULT_POSE, strict=True))
+        lock = []
+        for jid in range(1, full.njoints):
+            name = full.names[jid]
+            if name in g1.ARM_JOINTS:
+                continue
+            lock.append(jid)
+            if name in default:
+                q_full[full.idx_qs[jid]] = default[name]
+        self.model = pin.buildReducedModel(full, lock, q_full)
+        self.data = self.model.createData()
+        # index of each g1.ARM_JOINTS entry in the reduced model's q vector
+        self._order = np.array(
+            [self.model.idx_qs[self.model.getJointId(n)] for n in g1.ARM_JOINTS], dtype=np.int64
+        )
+        missing = [n for n in g1.ARM_JOINTS if not self.model.existJointName(n)]
+        if missing:
+            raise RobotConfigError(f"URDF lacks arm joints {missing}; reinstall holosoma")
+        c = self.config
+        self._left = pink.tasks.FrameTask(
+            g1.LEFT_WRIST_BODY,
+            position_cost=c.position_cost,
+            orientation_cost=c.orientation_cost,
+            lm_damping=c.lm_damping,
+        )
+        self._right = pink.tasks.FrameTask(
+            g1.RIGHT_WRIST_BODY,
+            position_cost=c.position_cost,
+            orientation_cost=c.orientation_cost,
+            lm_damping=c.lm_damping,
+        )
+        self._posture = pink.tasks.PostureTask(cost=c.posture_cost)
+        self._posture.set_target(self._to_pin(g1.DEFAULT_POSE[g1.ARMS]))
+        self._limits = [
+            pink.limits.ConfigurationLimit(self.model),
+            pink.limits.VelocityLimit(self.model),
+        ]
+        self._lower = self.model.lowerPositionLimit.copy()
+        self._upper = self.model.upperPositionLimit.copy()
+        # pelvis_T_torso of the IK model (waist locked at zero)
+        pin.forwardKinematics(full, full.createData(), q_full)
+        full_data = full.createData()
+        pin.framesForwardKinematics(full, full_data, q_full)
+        self.pelvis_T_torso = _se3_to_matrix(full_data.oMf[full.getFrameId(g1.TORSO_BODY)])
+        self._configuration = None
+        self.reset(g1.DEFAULT_POSE[g1.ARMS])
+
+    def _to_pin(self, q_arm: np.ndarray) -> np.ndarray:
+        q = np.zeros(self.model.nq)
+        q[self._order] = q_arm
+        return q
+
+    @property
+    def q(self) -> np.ndarray:
+        """The IK's commanded arm joints (14,), in ``g1.ARM_JOINTS`` order."""
+        return self._configuration.q[self._order].copy()
+
+    def reset(self, q_arm: np.ndarray) -> None:
+        """Start the IK state at the measured arm joints (clipped into the joint limits)."""
+        q = np.clip(self._to_pin(np.asarray(q_arm, float)), self._lower, self._upper)
+        self._configuration = self._pink.Configuration(self.model, self.data, q)
+        self._left.set_target(self._configuration.get_transform_frame_to_world(g1.LEFT_WRIST_BODY))
+        self._right.set_target(
+            self._configuration.get_transform_frame_to_world(g1.RIGHT_WRIST_BODY)
+        )
+
+    def forward(self, q_arm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``pelvis_T_left_wrist``, ``pelvis_T_right_wrist`` (4x4) for arm joints ``q_arm``."""
+        pin = self._pin
+        q = self._to_pin(np.asarray(q_arm, float))
+        pin.framesForwardKinematics(self.model, self.data, q)
+        left = self.data.oMf[self.model.getFrameId(g1.LEFT_WRIST_BODY)]
+        right = self.data.oMf[self.model.getFrameId(g1.RIGHT_WRIST_BODY)]
+        out = _se3_to_matrix(left), _se3_to_matrix(right)
+        self._configuration.update()  # restore the IK state's kinematics
+        return out
+
+    def solve(self, pelvis_T_left: np.ndarray, pelvis_T_right: np.ndarray) -> np.ndarray:
+        """One QP step towards the two wrist targets; returns the new arm joints (14,)."""
+        pin = self._pin
+        for task, target in ((self._left, pelvis_T_left), (self._right, pelvis_T_right)):
+            target = np.asarray(target, dtype=np.float64)
+            if target.shape == (4, 4) and np.isfinite(target).all():
+                rot = target[:3, :3]
+                u, _, vt = np.linalg.svd(rot)  # nearest rotation, tolerates slight drift
+                rot = u @ vt
+                if np.linalg.det(rot) < 0:
+                    continue
+                task.set_target(pin.SE3(rot, target[:3, 3].copy()))
+        conf = self._configuration
+        try:
+            v = self._pink.solve_ik(
+                conf,
+                [self._left, self._right, self._posture],
+                self.config.dt,
+                solver=self.config.solver,
+                limits=self._limits,
+                safety_break=False,
+            )
+        except Exception:  # noqa: BLE001 - an infeasible QP keeps the last pose (documented)
+            return self.q
+        if not np.isfinite(v).all():
+            return self.q
+        q_new = np.clip(
+            pin.integrate(self.model, conf.q, v * self.config.dt), self._lower, self._upper
+        )
+        conf.update(q_new)
+        return self.q

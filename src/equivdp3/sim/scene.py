@@ -1,0 +1,250 @@
+"""Programmatic MuJoCo scenes (MjSpec): the G1 plus floor, lights, table, box, bin.
+
+The robot keeps the shipped armature and the trained effort limits (robot/assets.py). What
+this module changes, and why (facts.md sections 7, 8, 10):
+
+- Arms become implicit position servos (kp 100 / kv 3; wrist pitch and yaw 60 / 2), force
+  limited to the effort limits. Explicit Python PD on the arms saturates the hand-box
+  friction and drops the box; implicit damping does not.
+- Contact: elliptic cone, condim 4 with torsional friction 0.03 on the hands and the box (the
+  torsional term stops the two single-point palm contacts acting as a hinge), noslip
+  iterations. MuJoCo's defaults drop a squeezed box.
+- Only the hand capsules, the box, the feet (through the model's explicit floor pairs) and the
+  scene geoms collide: fewer contact candidates, a faster step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from equivdp3.robot import g1
+from equivdp3.sim.exceptions import InvalidConfig
+
+OVERVIEW_CAMERA = "overview"
+BOX_BODY = "box"
+BOX_GEOM = "box_geom"
+BIN_BODY = "bin"
+TABLE_GEOM = "table_top"
+FLOOR_GEOM = "floor"
+MAIN_LIGHT = "main_light"
+
+
+@dataclass(frozen=True)
+class ContactConfig:
+    """Solver and friction settings for a palm friction grasp (facts.md 7 and 10).
+
+    The ``fast`` preset (impratio 1, noslip 2) held 0.5-1.0 kg boxes through a walk-and-turn
+    schedule at twice the speed of the ``robust`` preset (impratio 10, noslip 10).
+    """
+
+    impratio: float = 1.0
+    noslip_iterations: int = 2
+    friction: tuple[float, float, float] = (1.0, 0.03, 0.0001)
+
+    def __post_init__(self) -> None:
+        if self.impratio < 1.0:
+            raise InvalidConfig(f"impratio must be >= 1, got {self.impratio}")
+        if self.noslip_iterations < 0:
+            raise InvalidConfig(f"noslip_iterations must be >= 0, got {self.noslip_iterations}")
+        if len(self.friction) != 3 or min(self.friction) < 0:
+            raise InvalidConfig(f"friction must be 3 non-negative numbers, got {self.friction}")
+
+    @classmethod
+    def preset(cls, name: str) -> ContactConfig:
+        presets = {"fast": cls(), "robust": cls(impratio=10.0, noslip_iterations=10)}
+        if name not in presets:
+            raise InvalidConfig(f"contact preset must be one of {sorted(presets)}, got {name!r}")
+        return presets[name]
+
+
+def look_at_xyaxes(pos, target) -> list[float]:
+    """MuJoCo camera ``xyaxes`` for a camera at ``pos`` looking at ``target`` (z up)."""
+    forward = np.asarray(target, float) - np.asarray(pos, float)
+    forward /= np.linalg.norm(forward)
+    x = np.cross(forward, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(x, forward)
+    return [*x, *y]
+
+
+def build_robot_spec(*, fixed_base: bool, contact: ContactConfig | None = None):
+    """The G1 in a scene with floor and lights; ``fixed_base`` removes the pelvis freejoint.
+
+    With a fixed base the pelvis stays at standing height and the feet-floor pairs are
+    dropped (the legs only hold their pose).
+    """
+    import mujoco
+
+    from equivdp3.robot.assets import load_g1_spec
+
+    contact = contact or ContactConfig()
+    spec = load_g1_spec()
+    opt = spec.option
+    opt.timestep = 0.005
+    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    opt.impratio = contact.impratio
+    opt.noslip_iterations = contact.noslip_iterations
+
+    pelvis = spec.body(g1.PELVIS_BODY)
+    pelvis.pos = [0.0, 0.0, g1.STANDING_HEIGHT]
+    if fixed_base:
+        spec.delete(spec.joint(g1.PELVIS_FREEJOINT))
+        for pair in list(spec.pairs):
+            spec.delete(pair)
+
+    hands = {g1.LEFT_HAND_GEOM, g1.RIGHT_HAND_GEOM}
+    for geom in spec.geoms:
+        if geom.name in hands:
+            geom.contype, geom.conaffinity = 1, 1
+            geom.condim = 4
+            geom.friction = list(contact.friction)
+        elif geom.contype or geom.conaffinity:
+            geom.contype, geom.conaffinity = 0, 0  # feet keep their explicit floor pairs
+
+    arm_names = set(g1.ARM_JOINTS)
+    servo = dict(
+        zip(g1.ARM_JOINT_NAMES, zip(g1.ARM_SERVO_KP, g1.ARM_SERVO_KV, strict=True), strict=False)
+    )
+    for actuator in spec.actuators:
+        if actuator.target not in arm_names:
+            continue
+        short = actuator.target.split("_", 1)[1].removesuffix("_joint")
+        kp, kv = servo[short]
+        joint = spec.joint(actuator.target)
+        effort = float(g1.EFFORT_LIMITS[g1.JOINTS.index(actuator.target)])
+        actuator.set_to_position(kp=kp, kv=kv)
+        actuator.ctrlrange = list(joint.range)
+        actuator.ctrllimited = True
+        actuator.forcerange = [-effort, effort]
+        actuator.forcelimited = True
+
+    _add_environment(spec)
+    return spec
+
+
+def _add_environment(spec) -> None:
+    import mujoco
+
+    spec.add_texture(
+        name="grid",
+        type=mujoco.mjtTexture.mjTEXTURE_2D,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+        rgb1=[0.25, 0.27, 0.3],
+        rgb2=[0.32, 0.34, 0.38],
+        width=256,
+        height=256,
+    )
+    grid = spec.add_material(name="grid", texrepeat=[8, 8])
+    grid.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
+    world = spec.worldbody
+    world.add_geom(
+        name=FLOOR_GEOM,
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[0.0, 0.0, 0.05],
+        material="grid",
+        contype=1,
+        conaffinity=1,
+    )
+    world.add_light(
+        name=MAIN_LIGHT,
+        pos=[0.5, 0.0, 3.0],
+        dir=[0.0, 0.0, -1.0],
+        diffuse=[0.8, 0.8, 0.8],
+        specular=[0.2, 0.2, 0.2],
+        castshadow=False,
+    )
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
+
+
+def add_table(spec, *, center_xy, size_xy, height: float, thickness: float = 0.05) -> None:
+    """A static table: a collidable top slab whose upper face is at ``height``, visual legs."""
+    import mujoco
+
+    world = spec.worldbody
+    cx, cy = center_xy
+    hx, hy = size_xy[0] / 2, size_xy[1] / 2
+    world.add_geom(
+        name=TABLE_GEOM,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[hx, hy, thickness / 2],
+        pos=[cx, cy, height - thickness / 2],
+        rgba=[0.55, 0.42, 0.3, 1.0],
+        contype=1,
+        conaffinity=1,
+    )
+    leg_h = (height - thickness) / 2
+    for sx in (-1, 1):
+        for sy in (-1, 1):
+            world.add_geom(
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=[0.025, 0.025, leg_h],
+                pos=[cx + sx * (hx - 0.04), cy + sy * (hy - 0.04), leg_h],
+                rgba=[0.4, 0.3, 0.2, 1.0],
+                contype=0,
+                conaffinity=0,
+            )
+
+
+def add_box(spec, *, size, mass: float, contact: ContactConfig | None = None) -> None:
+    """A free box (full edge lengths ``size``) with the grasp friction of facts.md 7."""
+    import mujoco
+
+    contact = contact or ContactConfig()
+    body = spec.worldbody.add_body(name=BOX_BODY, pos=[0.0, 0.0, 1.0])
+    body.add_freejoint(name="box_freejoint")
+    body.add_geom(
+        name=BOX_GEOM,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[s / 2 for s in size],
+        mass=mass,
+        rgba=[0.62, 0.43, 0.24, 1.0],
+        condim=4,
+        friction=list(contact.friction),
+        contype=1,
+        conaffinity=1,
+    )
+
+
+def add_bin(spec, *, pos, yaw: float, inner_size_xy, wall_height: float, wall: float = 0.02):
+    """A static open bin: a floor plate and four walls, body frame at the plate's top centre."""
+    import mujoco
+
+    body = spec.worldbody.add_body(
+        name=BIN_BODY, pos=list(pos), quat=[np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
+    )
+    ix, iy = inner_size_xy[0] / 2, inner_size_xy[1] / 2
+    color = [0.2, 0.35, 0.6, 1.0]
+    parts = {
+        "bin_floor": ([ix + wall, iy + wall, wall / 2], [0.0, 0.0, -wall / 2]),
+        "bin_wall_px": (
+            [wall / 2, iy + wall, wall_height / 2],
+            [ix + wall / 2, 0, wall_height / 2],
+        ),
+        "bin_wall_nx": (
+            [wall / 2, iy + wall, wall_height / 2],
+            [-ix - wall / 2, 0, wall_height / 2],
+        ),
+        "bin_wall_py": ([ix, wall / 2, wall_height / 2], [0, iy + wall / 2, wall_height / 2]),
+        "bin_wall_ny": ([ix, wall / 2, wall_height / 2], [0, -iy - wall / 2, wall_height / 2]),
+    }
+    for name, (half, offset) in parts.items():
+        body.add_geom(
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=half,
+            pos=offset,
+            rgba=color,
+            contype=1,
+            conaffinity=1,
+        )
+
+
+def add_overview_camera(spec, *, pos, target) -> None:
+    """A fixed world camera for ``env.render()``."""
+    spec.worldbody.add_camera(
+        name=OVERVIEW_CAMERA, pos=list(pos), xyaxes=look_at_xyaxes(pos, target), fovy=50.0
+    )
