@@ -69,5 +69,124 @@ def check_invariance_cmd(
     typer.echo(format_results(results, format.value))
 
 
+@app.command("eval")
+def eval_cmd(
+    policy: Annotated[
+        str, typer.Option(help="`expert`, a run directory from `train`, or its policy/ subdir.")
+    ],
+    condition: Annotated[str, typer.Option(help="id, ood or camera.")] = "id",
+    task: Annotated[
+        str | None, typer.Option(help="pick_place or loco_manip (a run dir names its own).")
+    ] = None,
+    episodes: Annotated[int, typer.Option(help="Episodes 0..N-1 to evaluate.")] = 100,
+    seed: Annotated[int, typer.Option(help="Evaluation seed; episode i uses its own child.")] = 0,
+    out: Annotated[
+        str | None, typer.Option(help="Output folder (default <run>/eval/<condition>/).")
+    ] = None,
+    runner: Annotated[str, typer.Option(help="sync or threaded.")] = "sync",
+    workers: Annotated[int, typer.Option(help="Episodes in parallel processes.")] = 1,
+    video: Annotated[int, typer.Option(help="Record videos of the first K episodes.")] = 0,
+    device: Annotated[str, typer.Option(help="torch device for the planner.")] = "cpu",
+    max_steps: Annotated[
+        int | None, typer.Option(help="Cap episodes below the task limit (smoke runs).")
+    ] = None,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+) -> None:
+    """Evaluate a policy on seeded episodes (resumable): episodes.jsonl + eval_info.json."""
+    from equivdp3.eval import EvalConfig, evaluate
+
+    cfg = EvalConfig(
+        policy=policy,
+        condition=condition,
+        task=task,
+        episodes=episodes,
+        seed=seed,
+        out=out,
+        runner=runner,
+        workers=workers,
+        video=video,
+        device=device,
+        max_steps=max_steps,
+        progress=progress,
+    )
+    agg = evaluate(cfg)["aggregated"]
+    lo, hi = agg["success_ci95"]
+    typer.echo(
+        f"success {agg['pc_success']:.1f}% ({agg['n_success']}/{agg['n_episodes']}, "
+        f"95% Wilson [{100 * lo:.1f}, {100 * hi:.1f}])"
+    )
+
+
+@app.command("sweep")
+def sweep_cmd(
+    grid: Annotated[str, typer.Option(help="paper, cpu, or a grid YAML file.")],
+    out: Annotated[str, typer.Option(help="Sweep folder: runs/ and sweep/ land here.")],
+    launcher: Annotated[str, typer.Option(help="local, ray or slurm.")] = "local",
+    dry_run: Annotated[bool, typer.Option(help="Print the job plan; run nothing.")] = False,
+    status: Annotated[
+        bool, typer.Option(help="Print done/running/failed counts; run nothing.")
+    ] = False,
+    data_root: Annotated[
+        str | None, typer.Option(help="Base of relative dataset paths (default: cwd).")
+    ] = None,
+    jobs: Annotated[int, typer.Option(help="local: chains at once.")] = 1,
+    address: Annotated[str | None, typer.Option(help="ray: cluster address (e.g. auto).")] = None,
+    cpus: Annotated[float, typer.Option(help="ray/slurm: CPUs per chain.")] = 1.0,
+    gpus: Annotated[float, typer.Option(help="ray/slurm: GPUs per chain.")] = 0.0,
+    partition: Annotated[str | None, typer.Option(help="slurm: partition.")] = None,
+    time_min: Annotated[int, typer.Option("--time", help="slurm: minutes per array task.")] = 1440,
+    array_parallelism: Annotated[int, typer.Option(help="slurm: array tasks at once.")] = 64,
+    slurm_cluster: Annotated[
+        str, typer.Option(help="slurm: submitit cluster (slurm, local or debug).")
+    ] = "slurm",
+    wait: Annotated[bool, typer.Option(help="slurm: wait for the array to finish.")] = False,
+) -> None:
+    """Run a grid (train cells, then their evaluations) on a launcher; idempotent."""
+    from equivdp3.sweep.command import sweep_main
+
+    code = sweep_main(
+        grid=grid,
+        out=out,
+        launcher=launcher,
+        dry_run=dry_run,
+        status=status,
+        data_root=data_root,
+        options=dict(
+            jobs=jobs,
+            address=address,
+            cpus=cpus,
+            gpus=gpus,
+            partition=partition,
+            time_min=time_min,
+            array_parallelism=array_parallelism,
+            slurm_cluster=slurm_cluster,
+            wait=wait,
+        ),
+        echo=typer.echo,
+    )
+    raise typer.Exit(code)
+
+
+@app.command("report")
+def report_cmd(
+    runs: Annotated[str, typer.Option(help="Tree of run directories (eval/*/episodes.jsonl).")],
+    out: Annotated[str, typer.Option(help="Folder for report.md, tables/, figures/.")],
+    strict: Annotated[
+        bool, typer.Option(help="Fail on a malformed run instead of skipping it.")
+    ] = False,
+    figures: Annotated[bool, typer.Option(help="Draw the PNG/PDF figures.")] = True,
+    match_tolerance: Annotated[
+        float, typer.Option(help="Points within which success counts as matched.")
+    ] = 5.0,
+) -> None:
+    """Rebuild tables, figures and the paper comparison from per-episode logs only."""
+    from equivdp3.analysis.report import build_report
+
+    path = build_report(
+        runs, out, strict=strict, figures=figures, match_tolerance=match_tolerance
+    )
+    typer.echo(str(path))
+
+
 if __name__ == "__main__":  # pragma: no cover
     app()

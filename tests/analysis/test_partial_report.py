@@ -1,0 +1,75 @@
+"""The report on a tree with only some cells: missing cells named, claims 'not measured'."""
+
+import json
+
+import pytest
+
+from equivdp3.analysis.report import build_report
+
+
+def test_report_on_partial_tree_with_figures(tree, tmp_path):
+    lat = {"equivdp3": [1200.0, 1210.0, 1190.0], "pointnet": [1195.0, 1205.0, 1185.0]}
+    for enc, (k_id, k_cam) in {"equivdp3": (80, 78), "pointnet": (70, 40)}.items():
+        tree.add_eval(
+            "pick_place", enc, 5, 0, "id", k_id, 100, latency_ms=lat[enc], encoder_parameters=1000
+        )
+        tree.add_eval("pick_place", enc, 5, 0, "camera", k_cam, 100, latency_ms=lat[enc])
+    out = tmp_path / "out"
+    report = build_report(tree.root, out)
+    summary = json.loads((out / "summary.json").read_text())
+    text = report.read_text()
+
+    agg = summary["aggregates"]["equivdp3"]["low"]
+    assert agg["value"] == pytest.approx(80.0) and len(agg["missing"]) == 7
+    assert summary["aggregates"]["equivdp3"]["high"]["value"] is None
+    assert "EquivDP3 (ours), low-data: missing Task 1 ID n=5" in text
+
+    verdict = {c["claim"]: c for c in summary["claims"]}
+    cam = verdict["camera-condition drop of EquivDP3 smaller than PointNet's"]
+    assert cam["verdict"] == "reproduced" and "+2.0 vs PointNet +30.0" in cam["ours"]
+    lead = verdict["EquivDP3 leads the low-data aggregate"]
+    assert lead["verdict"] == "reproduced" and "1/8 cells" in lead["ours"]
+    assert verdict["all encoders converge at 50-100 demos"]["verdict"] == "not measured"
+    assert verdict["blind gap significant at n=5, 10 on Task 2 (ID)"]["verdict"] == "not measured"
+    # CPU latencies: overhead +5 ms, over the 160 ms budget: honestly not reproduced.
+    assert verdict["encoder latency overhead < 1 ms"]["verdict"] == "not reproduced"
+    assert verdict["the encoder is not the slow part of a chunk"]["verdict"] == "reproduced"
+    assert verdict["every encoder within the 160 ms chunk budget"]["verdict"] == "not reproduced"
+
+    for stem in ("success_vs_demos", "subgoals_pick_place", "latency"):
+        for ext in ("png", "pdf"):
+            path = out / "figures" / f"{stem}.{ext}"
+            assert path.stat().st_size > 1000
+            assert f"figures/{stem}.png" in text
+    assert (out / "figures" / "success_vs_demos.png").read_bytes()[:4] == b"\x89PNG"
+    assert (out / "figures" / "latency.pdf").read_bytes()[:4] == b"%PDF"
+    tex = (out / "tables" / "main_results.tex").read_text()
+    assert r"80.00 $\pm$ 7.77" in tex and r"\begin{tabular}" in tex
+    assert "(tables/main_results.tex)" in text
+
+
+def test_matched_success_lengths(tree, tmp_path):
+    # Task 1, n=100, ID: success 96-100% (matched); successes take 900 vs 1000 steps.
+    tree.add_eval(
+        "loco_manip", "equivdp3", 100, 0, "id", 96, 100, length_success=900, length_failure=1800
+    )
+    tree.add_eval("loco_manip", "pct", 100, 0, "id", 100, 100, length_success=1000)
+    # Not matched: 50 vs 90.
+    tree.add_eval("loco_manip", "equivdp3", 10, 0, "id", 50, 100)
+    tree.add_eval("loco_manip", "pct", 10, 0, "id", 90, 100)
+    out = tmp_path / "out"
+    build_report(tree.root, out, figures=False)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["matched"] == [
+        {"task": "loco_manip", "condition": "id", "n_demo": 100, "encoders": ["equivdp3", "pct"]}
+    ]
+    ours = summary["lengths"]["loco_manip/equivdp3/n100/id"]
+    assert ours["mean"] == pytest.approx(0.96 * 900 + 0.04 * 1800)
+    assert ours["mean_success"] == pytest.approx(900) and ours["mean_failure"] == 1800
+    claim = next(c for c in summary["claims"] if c["claim"].startswith("at matched success"))
+    # 900 vs 1000: a range of 10.5% of the mean, above the 10% criterion.
+    assert claim["verdict"] == "not reproduced" and "900-1000 steps" in claim["ours"]
+    wider = tmp_path / "wide"
+    build_report(tree.root, wider, figures=False, match_tolerance=50)
+    summary = json.loads((wider / "summary.json").read_text())
+    assert [m["n_demo"] for m in summary["matched"]] == [10, 100]
