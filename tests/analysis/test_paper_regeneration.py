@@ -138,6 +138,7 @@ def test_blind_fisher_and_latency(paper_report):
     assert gaps[("ood", 10)]["p_value"] < 0.05 and gaps[("ood", 5)]["p_value"] > 0.05
     lat = summary["latency"]
     assert lat["equivdp3"]["median_ms"] == pytest.approx(52.2)
-    assert lat["pct"]["median_ms"] == pytest.approx(75.0)
+    assert lat["pct"]["median_ms"] == pytest.approx(75.0)  # 74.0 if batched chunks counted
+    assert lat["pct"]["excluded_episodes"] == 850 and lat["equivdp3"]["excluded_episodes"] == 0
     sub = summary["subgoals"]["loco_manip/dgcnn/n10/id"]
     assert sub == {"sg1": 100.0, "sg2": 100.0, "sg3": 100.0, "sg4": 4.0}

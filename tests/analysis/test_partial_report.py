@@ -73,3 +73,20 @@ def test_matched_success_lengths(tree, tmp_path):
     build_report(tree.root, wider, figures=False, match_tolerance=50)
     summary = json.loads((wider / "summary.json").read_text())
     assert [m["n_demo"] for m in summary["matched"]] == [10, 100]
+
+
+def test_several_training_seeds_give_mean_and_spread(tree, tmp_path):
+    # Two seeds on two low-data cells; seed 3 only on one cell (not a complete seed).
+    for seed, (a, b) in {1: (60, 40), 2: (80, 60)}.items():
+        tree.add_eval("pick_place", "equivdp3", 5, seed, "id", a, 100)
+        tree.add_eval("pick_place", "equivdp3", 10, seed, "id", b, 100)
+    tree.add_eval("pick_place", "equivdp3", 5, 3, "id", 100, 100)
+    out = tmp_path / "out"
+    report = build_report(tree.root, out, figures=False).read_text()
+    agg = json.loads((out / "summary.json").read_text())["aggregates"]["equivdp3"]["low"]
+    # Cells: n=5 mean(60, 80, 100) = 80, n=10 mean(40, 60) = 50 -> 65.
+    assert agg["value"] == pytest.approx(65.0)
+    assert agg["per_seed"] == {"1": 50.0, "2": 70.0}
+    assert agg["seed_sd"] == pytest.approx(2**0.5 * 10)
+    assert "80.00 ± 4.51 (3 seeds, sd 20.0)" in report
+    assert "60.0 ± 14.1 (2)" in report
