@@ -188,5 +188,39 @@ def report_cmd(
     typer.echo(str(path))
 
 
+@app.command("render")
+def render_cmd(
+    out: Annotated[str, typer.Option(help="Folder for the MP4, the cloud PNG and a JSON summary.")],
+    task: Annotated[str, typer.Option(help="pick_place or loco_manip.")] = "pick_place",
+    policy: Annotated[
+        str, typer.Option(help="`expert`, a saved planner directory, or a run directory.")
+    ] = "expert",
+    seed: Annotated[int, typer.Option(help="Episode seed (scene and planner noise).")] = 0,
+    condition: Annotated[str, typer.Option(help="id, ood or camera.")] = "id",
+    runner: Annotated[str, typer.Option(help="sync or threaded.")] = "sync",
+    max_steps: Annotated[
+        int | None, typer.Option(help="Cap the episode below the task limit.")
+    ] = None,
+    stride: Annotated[int, typer.Option(help="Render every k-th control step (2: 25 fps).")] = 2,
+    device: Annotated[str, typer.Option(help="torch device for a planner.")] = "cpu",
+) -> None:
+    """Render one episode headless (EGL, else OSMesa) to MP4, plus the clouds the policy saw."""
+    from equivdp3.sim.render import render_episode  # picks MUJOCO_GL before mujoco loads
+
+    result = render_episode(
+        task,
+        policy,
+        seed,
+        out,
+        condition=condition,
+        runner=runner,
+        max_steps=max_steps,
+        stride=stride,
+        device=device,
+    )
+    verdict = "success" if result.success else f"failure ({result.failure_reason})"
+    typer.echo(f"{verdict} after {result.length} steps\n{result.video}\n{result.clouds}")
+
+
 if __name__ == "__main__":  # pragma: no cover
     app()
