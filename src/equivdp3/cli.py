@@ -182,9 +182,7 @@ def report_cmd(
     """Rebuild tables, figures and the paper comparison from per-episode logs only."""
     from equivdp3.analysis.report import build_report
 
-    path = build_report(
-        runs, out, strict=strict, figures=figures, match_tolerance=match_tolerance
-    )
+    path = build_report(runs, out, strict=strict, figures=figures, match_tolerance=match_tolerance)
     typer.echo(str(path))
 
 

@@ -46,10 +46,12 @@ def test_identity_comes_from_config_not_path(tree):
     assert cells[CellKey("pick_place", "dgcnn", 50, "id")].seeds == [7]
 
 
-def test_expert_without_config(tree):
+def test_expert_without_config(tree, tmp_path):
     tree.add_eval("loco_manip", "expert", None, None, "id", 19, 20)
     cells = build_cells(collect_runs(tree.root))
     assert cells[CellKey("loco_manip", "expert", None, "id")].pct == pytest.approx(95.0)
+    report = build_report(tree.root, tmp_path / "out").read_text()
+    assert "| Task 1 (loco-manipulation) | ID | 95.0 ± 11.4 | 20 |" in report
 
 
 def _break_runs(tree):

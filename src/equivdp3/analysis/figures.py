@@ -58,6 +58,8 @@ def success_vs_demos(cells: Cells, out_dir: Path) -> list[Path]:
     tasks = order_tasks({k.task for k in trained})
     conditions = order_conditions({k.condition for k in trained})
     encoders = order_encoders({k.encoder for k in trained})
+    if not trained:
+        return []
     fig = Figure(figsize=(4.2 * len(tasks), 3.2 * len(conditions)))
     axes = fig.subplots(len(conditions), len(tasks), squeeze=False, sharey=True)
     for r, cond in enumerate(conditions):

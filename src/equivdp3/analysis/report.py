@@ -360,7 +360,7 @@ def _section_experts(res: Results) -> list[str]:
 
 def _section_figures(paths: list[Path], out: Path) -> list[str]:
     if not paths:
-        return ["## Figures", "", "Figures not drawn (disabled).", ""]
+        return ["## Figures", "", "No figures (figures disabled, or no trained cells).", ""]
     lines = ["## Figures", ""]
     for p in paths:
         if p.suffix == ".png":
