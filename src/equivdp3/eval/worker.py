@@ -16,6 +16,7 @@ from pathlib import Path
 
 from equivdp3.eval.seeds import episode_seeds
 from equivdp3.records import EpisodeRecord
+from equivdp3.spec import CONTROL_HZ
 
 VIDEO_STRIDE = 2  # 50 Hz control -> 25 fps video
 
@@ -44,6 +45,10 @@ class WorkerSpec:
 
 class EpisodeWorker:
     def __init__(self, spec: WorkerSpec) -> None:
+        if spec.video > 0:  # MUJOCO_GL must name a working headless backend before mujoco loads
+            from equivdp3.sim.render import choose_gl_backend
+
+            choose_gl_backend()
         from equivdp3 import sim
 
         self.spec = spec
@@ -131,7 +136,7 @@ class _VideoWriter:
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._writer = imageio.get_writer(
-            self.tmp, fps=50 // VIDEO_STRIDE, codec="libx264", macro_block_size=1
+            self.tmp, fps=CONTROL_HZ / VIDEO_STRIDE, codec="libx264", macro_block_size=1
         )
         return self
 

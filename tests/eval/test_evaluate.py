@@ -1,0 +1,110 @@
+"""End-to-end evaluation on the real simulator with a real (untrained, seeded) planner:
+determinism across workers, resume after a real kill, refusal of foreign logs."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from equivdp3.eval import EvalConfig, RecordMismatch, evaluate, is_complete
+from equivdp3.io import read_jsonl
+
+TIMING = ("chunk_latency_ms", "stalls")
+EPISODES, MAX_STEPS = 4, 16
+
+
+def _planner_dir(path: Path, seed: int) -> Path:
+    import torch
+
+    from equivdp3.policy.config import preset
+    from equivdp3.policy.planner import DP3Planner
+
+    torch.manual_seed(seed)
+    planner = DP3Planner(preset("cpu", encoder="pointnet", down_dims=(32, 64), step_embed_dim=32))
+    g = torch.Generator().manual_seed(seed)
+    planner.fit_normalizers(torch.randn(64, 23, generator=g), torch.randn(64, 28, generator=g))
+    planner.save_pretrained(path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def policies(tmp_path_factory):
+    root = tmp_path_factory.mktemp("policies")
+    return _planner_dir(root / "a", 0), _planner_dir(root / "b", 1)
+
+
+def _cfg(policy, out, **kw):
+    base = dict(
+        policy=str(policy),
+        task="pick_place",
+        condition="id",
+        episodes=EPISODES,
+        seed=5,
+        out=str(out),
+        max_steps=MAX_STEPS,
+        progress=False,
+    )
+    return EvalConfig(**{**base, **kw})
+
+
+def _untimed(records):
+    return sorted(
+        ({k: v for k, v in r.items() if k not in TIMING} for r in records),
+        key=lambda r: r["episode"],
+    )
+
+
+def test_kill_resume_matches_uninterrupted_and_foreign_logs_are_refused(policies, tmp_path):
+    policy, other = policies
+    # uninterrupted reference, on two worker processes
+    ref_info = evaluate(_cfg(policy, tmp_path / "ref", workers=2))
+    ref = read_jsonl(tmp_path / "ref" / "episodes.jsonl")
+    assert [r["episode"] for r in ref] == list(range(EPISODES))  # appended in episode order
+    assert len({r["seed"] for r in ref}) == EPISODES
+    assert ref_info["aggregated"]["n_episodes"] == EPISODES
+    assert all(len(r["chunk_latency_ms"]) == MAX_STEPS // 8 for r in ref)
+
+    # a real evaluation process killed once some records exist
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "equivdp3.cli", "eval", "--policy", str(policy)]
+    cmd += ["--task", "pick_place", "--episodes", str(EPISODES), "--seed", "5"]
+    cmd += ["--out", str(out), "--max-steps", str(MAX_STEPS), "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    log = out / "episodes.jsonl"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if log.exists() and len(read_jsonl(log)) >= 1:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    partial = read_jsonl(log)
+    assert 1 <= len(partial) < EPISODES
+    assert not (out / "eval_info.json").exists()
+    assert not is_complete(_cfg(policy, out))
+
+    info = evaluate(_cfg(policy, out))  # resume
+    resumed = read_jsonl(log)
+    assert sorted(r["episode"] for r in resumed) == list(range(EPISODES))  # none lost or twice
+    assert resumed[: len(partial)] == partial  # what was logged stays as it was
+    assert _untimed(resumed) == _untimed(ref)
+    assert _untimed(info["per_episode"]) == _untimed(ref)
+    assert is_complete(_cfg(policy, out))
+
+    # another checkpoint, the expert, another condition or seed: refused, file untouched
+    for cfg in (
+        _cfg(other, out),
+        _cfg("expert", out),
+        _cfg(policy, out, condition="ood"),
+        _cfg(policy, out, seed=6),
+    ):
+        with pytest.raises(RecordMismatch):
+            evaluate(cfg)
+    assert read_jsonl(log) == resumed
