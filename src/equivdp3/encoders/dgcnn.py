@@ -57,6 +57,8 @@ class DGCNNEncoder(PointCloudEncoder):
     112 -> latent_dim, LayerNorm. 116,944 parameters at latent_dim = 128 (paper: 117k).
     Invariant to point order only."""
 
+    chunk_points = 2048  # the (B, N, k, C) neighbour gather is k = 20 times a point feature
+
     def __init__(
         self,
         latent_dim: int = 128,

@@ -50,6 +50,7 @@ class EquivDP3Encoder(PointCloudEncoder):
 
     latent_dim = 128
     invariances = ("permutation", "rotation", "translation", "scale")
+    chunk_points = 8192  # 8 clouds of 1024 points: a (8, 1024, 3, 128) feature is 12.6 MB
 
     def __init__(
         self,

@@ -66,10 +66,6 @@ def seeded_encoder(name: str, seed: int, device: str | torch.device = "cpu", **c
     return encoder.to(device)
 
 
-def _encode(encoder, clouds: torch.Tensor, chunk: int) -> torch.Tensor:
-    return torch.cat([encoder(c) for c in clouds.split(chunk)])
-
-
 def _relative_error(z: torch.Tensor, z_ref: torch.Tensor) -> torch.Tensor:
     return (z - z_ref).norm(dim=1) / z_ref.norm(dim=1).clamp_min(1e-30)
 
@@ -98,17 +94,14 @@ def run_invariance_check(
         "scale": clouds64 * scale[:, None, None],
     }
     inputs = {k: v.to(device=device, dtype=torch.float32) for k, v in variants.items()}
-    chunk = max(1, 4096 // num_points)  # small chunks: dgcnn and pct are O(N^2) in memory
     results = []
     for label, name, cfg in rows:
         encoder = seeded_encoder(name, seed, device, **cfg).float().eval()
         if encoder.latent_dim == 0:
             raise ValueError(f"{name!r} has latent width 0: a relative error is undefined")
         with torch.inference_mode():
-            z_ref = _encode(encoder, inputs["identity"], chunk)
-            errors = {
-                grp: _relative_error(_encode(encoder, inputs[grp], chunk), z_ref) for grp in GROUPS
-            }
+            z_ref = encoder(inputs["identity"])  # encoders chunk large batches themselves
+            errors = {grp: _relative_error(encoder(inputs[grp]), z_ref) for grp in GROUPS}
         results.append(
             InvarianceResult(
                 label=label,

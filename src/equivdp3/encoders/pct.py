@@ -41,6 +41,8 @@ class PCTEncoder(PointCloudEncoder):
     Linear 320 -> latent_dim, LayerNorm. 283,232 parameters at latent_dim = 128 (paper: 282k).
     Attention is O(N^2) in memory and time. Invariant to point order only."""
 
+    chunk_points = 4096  # 4 clouds of 1024 points: a (4, 1024, 1024) attention map is 16 MB
+
     def __init__(
         self,
         latent_dim: int = 128,

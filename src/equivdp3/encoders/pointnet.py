@@ -6,6 +6,7 @@ import torch
 from torch import nn
 
 from equivdp3.encoders.base import PointCloudEncoder
+from equivdp3.encoders.exceptions import InvalidPointCloud
 from equivdp3.encoders.registry import register
 
 
@@ -66,12 +67,19 @@ class PointNetAugEncoder(PointNetEncoder):
         self, latent_dim: int = 128, widths: tuple[int, ...] = (64, 128, 256), group: int = 1
     ):
         super().__init__(latent_dim=latent_dim, widths=widths)
+        if group < 1:
+            raise ValueError(f"group (observation steps per sample) must be >= 1, got {group}")
         self.group = group
 
     def encode(self, points: torch.Tensor) -> torch.Tensor:
         if self.training:
-            b = points.shape[0]
-            g = self.group if b % self.group == 0 else 1
+            b, g = points.shape[0], self.group
+            if b % g:
+                raise InvalidPointCloud(
+                    f"pointnet_aug shares one rotation per sample over group = {g} consecutive "
+                    f"clouds, so the batch must be a multiple of {g}; got {b} clouds. Pass "
+                    "(B * T_obs, N, 3) with each sample's observation steps adjacent."
+                )
             rot = random_rotations(b // g, device=points.device, dtype=points.dtype)
             rot = rot.repeat_interleave(g, dim=0)
             points = points @ rot.transpose(1, 2)

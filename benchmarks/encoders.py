@@ -1,0 +1,85 @@
+"""Forward latency of every encoder on this machine: median and p95 over repeated calls.
+
+    .venv/bin/python benchmarks/encoders.py [--points 1024] [--batches 1 2 64] [--repeats 30]
+
+Float32, inference mode, structured clouds, weights from seed 0. Ratios are to PointNet at
+the same batch size, measured in the same run (the machine is shared, so absolute numbers
+drift between runs; the ratios drift less). B = 2 is the planner's T_obs = 2 clouds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import torch
+
+from equivdp3.encoders import available
+from equivdp3.encoders.invariance import seeded_encoder
+from equivdp3.encoders.synthetic import structured_clouds
+
+
+def time_forward(encoder, points: torch.Tensor, repeats: int, warmup: int = 3) -> list[float]:
+    """Wall-clock seconds of each of ``repeats`` forward passes, after ``warmup`` untimed."""
+    times = []
+    with torch.inference_mode():
+        for _ in range(warmup):
+            encoder(points)
+        for _ in range(repeats):
+            start = time.perf_counter()
+            encoder(points)
+            times.append(time.perf_counter() - start)
+    return times
+
+
+def p95(xs: list[float]) -> float:
+    xs = sorted(xs)
+    return xs[min(len(xs) - 1, round(0.95 * (len(xs) - 1)))]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--points", type=int, default=1024)
+    parser.add_argument("--batches", type=int, nargs="+", default=[1, 2, 64])
+    parser.add_argument("--repeats", type=int, default=30, help="calls at B <= 8")
+    parser.add_argument("--repeats-large", type=int, default=5, help="calls at B > 8")
+    parser.add_argument("--threads", type=int, default=None)
+    args = parser.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
+
+    names = ["pointnet"] + [n for n in available() if n not in ("pointnet", "blind")]
+    clouds = structured_clouds(max(args.batches), args.points, torch.Generator().manual_seed(0))
+    clouds = clouds.float()
+    stats: dict[tuple[str, int], tuple[float, float]] = {}
+    params = {}
+    for name in names:
+        encoder = seeded_encoder(name, 0).eval()
+        params[name] = encoder.num_parameters()
+        for b in args.batches:
+            reps = args.repeats if b <= 8 else args.repeats_large
+            ts = time_forward(encoder, clouds[:b], reps)
+            stats[name, b] = (statistics.median(ts) * 1e3, p95(ts) * 1e3)
+
+    print(
+        f"torch {torch.__version__}, {torch.get_num_threads()} threads, N = {args.points}, "
+        f"float32, inference mode; latency in ms (median / p95)"
+    )
+    head = "| Encoder | Parameters |"
+    rule = "|---|---|"
+    for b in args.batches:
+        head += f" B={b} median | B={b} p95 | B={b} / PointNet |"
+        rule += "---|---|---|"
+    print(head)
+    print(rule)
+    for name in names:
+        row = f"| {name} | {params[name]:,} |"
+        for b in args.batches:
+            med, hi = stats[name, b]
+            row += f" {med:.2f} | {hi:.2f} | {med / stats['pointnet', b][0]:.2f}x |"
+        print(row)
+
+
+if __name__ == "__main__":
+    main()

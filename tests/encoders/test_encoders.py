@@ -1,0 +1,165 @@
+"""Every encoder: registry, sizes, permutation invariance, gradients, bad input, edge cases."""
+
+import pytest
+import torch
+
+from equivdp3.encoders import InvalidPointCloud, UnknownEncoder, available, make
+from equivdp3.encoders.invariance import PAPER_PARAMETERS, seeded_encoder
+from equivdp3.encoders.synthetic import structured_clouds
+
+NAMES = ["equivdp3", "pointnet", "pointnet_aug", "dgcnn", "pct", "blind"]
+SIGHTED = [n for n in NAMES if n != "blind"]
+
+
+@pytest.fixture(scope="module")
+def clouds():
+    return structured_clouds(3, 96, torch.Generator().manual_seed(1)).float()
+
+
+def test_registry_lists_all_six_and_names_unknown_ones():
+    assert sorted(available()) == sorted(NAMES)
+    with pytest.raises(UnknownEncoder, match="available"):
+        make("pointnet++")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_parameter_count_within_ten_percent_of_paper(name):
+    n = make(name).num_parameters()
+    paper = PAPER_PARAMETERS[name]
+    assert abs(n - paper) <= 0.1 * paper, (name, n, paper)
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("num_points", [1, 7, 96])
+def test_shape_and_finiteness_for_any_n(name, num_points, clouds):
+    enc = seeded_encoder(name, 0).eval()
+    z = enc(clouds[:, :num_points])
+    assert z.shape == (3, enc.latent_dim)
+    assert torch.isfinite(z).all()
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_degenerate_clouds_give_finite_latents(name):
+    enc = seeded_encoder(name, 0).eval()
+    same = torch.full((2, 64, 3), 0.37)
+    one = torch.tensor([[[1.0, -2.0, 0.5]]])
+    zeros = torch.zeros(1, 10, 3)
+    for pts in (same, one, zeros):
+        assert torch.isfinite(enc(pts)).all()
+
+
+@pytest.mark.parametrize("name", SIGHTED)
+def test_permutation_invariance(name, clouds):
+    enc = seeded_encoder(name, 0).eval()
+    perm = torch.randperm(clouds.shape[1], generator=torch.Generator().manual_seed(2))
+    with torch.no_grad():
+        torch.testing.assert_close(enc(clouds[:, perm]), enc(clouds), rtol=1e-5, atol=1e-5)
+
+
+@pytest.mark.parametrize("name", SIGHTED)
+def test_gradients_reach_every_parameter(name, clouds):
+    enc = seeded_encoder(name, 0).train()
+    enc(clouds).pow(2).sum().backward()
+    missing = [n for n, p in enc.named_parameters() if p.grad is None or not p.grad.abs().sum()]
+    assert not missing, missing
+
+
+@pytest.mark.parametrize("name", SIGHTED)
+def test_dtype_follows_the_module(name, clouds):
+    enc = seeded_encoder(name, 0).double().eval()
+    z = enc(clouds)  # float32 in, module float64
+    assert z.dtype == torch.float64
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_bad_input_raises_named_errors(name):
+    enc = make(name)
+    with pytest.raises(InvalidPointCloud, match=r"\(B, N, 3\)"):
+        enc(torch.zeros(10, 3))
+    with pytest.raises(InvalidPointCloud, match=r"\(B, N, 3\)"):
+        enc(torch.zeros(2, 10, 6))
+    with pytest.raises(InvalidPointCloud, match="N = 0"):
+        enc(torch.zeros(2, 0, 3))
+    bad = torch.zeros(3, 10, 3)
+    bad[0, 1, 2] = float("nan")
+    bad[2, 4, 0] = float("inf")
+    bad[2, 5, 1] = float("nan")
+    with pytest.raises(InvalidPointCloud, match=r"3 non-finite .*item 0: 1, item 2: 2"):
+        enc(bad)
+    with pytest.raises(InvalidPointCloud):
+        enc([[0.0, 0.0, 0.0]])
+
+
+@pytest.mark.parametrize("name", SIGHTED)
+def test_device_mismatch_is_named(name):
+    enc = make(name)
+    with pytest.raises(InvalidPointCloud, match="move one of them"):
+        enc(torch.zeros(1, 4, 3, device="meta"))
+
+
+def test_blind_consumes_no_cloud():
+    enc = make("blind")
+    z = enc(torch.randn(5, 32, 3))
+    assert z.shape == (5, 0) and enc.num_parameters() == 0
+
+
+def test_pointnet_aug_rotates_in_training_only(clouds):
+    aug = seeded_encoder("pointnet_aug", 0, group=2)
+    plain = seeded_encoder("pointnet", 0)
+    plain.load_state_dict(aug.state_dict())
+    pair = torch.cat([clouds[:1], clouds[:1]])  # one sample, two observation steps
+    aug.eval()
+    torch.testing.assert_close(aug(pair), plain.eval()(pair))
+    torch.testing.assert_close(aug(pair), aug(pair))
+    aug.train()
+    plain.train()
+    with torch.no_grad():
+        z1, z2 = aug(pair), aug(pair)
+        ref = plain(pair)
+    torch.testing.assert_close(z1[0], z1[1])  # the two steps share one rotation
+    assert (z1 - z2).norm() > 1e-3 * z1.norm()  # a fresh rotation per call
+    assert (z1 - ref).norm() > 1e-3 * ref.norm()  # differs from the unrotated network
+
+
+def test_pointnet_aug_rejects_a_batch_that_splits_a_sample(clouds):
+    aug = make("pointnet_aug", group=2).train()
+    with pytest.raises(InvalidPointCloud, match="multiple of 2"):
+        aug(clouds)  # 3 clouds
+    aug.eval()
+    assert aug(clouds).shape == (3, 128)  # no rotation, no constraint
+    with pytest.raises(ValueError):
+        make("pointnet_aug", group=0)
+
+
+@pytest.mark.parametrize("name", ["equivdp3", "dgcnn", "pct"])
+def test_batch_chunking_does_not_change_the_latent(name, clouds):
+    enc = seeded_encoder(name, 0).eval()
+    batch = torch.cat([clouds, clouds.flip(1), 2 * clouds])[:, :32]  # 9 clouds of 32 points
+    with torch.no_grad():
+        enc.chunk_points = None
+        whole = enc(batch)
+        enc.chunk_points = 64  # chunks of 2 clouds
+        chunked = enc(batch)
+    torch.testing.assert_close(chunked, whole, rtol=1e-5, atol=1e-6)
+
+
+def test_equivdp3_layernorm_switch_removes_both_norms():
+    with_ln = make("equivdp3")
+    without = make("equivdp3", layernorm=False)
+    n_ln = sum(isinstance(m, torch.nn.LayerNorm) for m in with_ln.modules())
+    assert n_ln == 2
+    assert not any(isinstance(m, torch.nn.LayerNorm) for m in without.modules())
+    assert "scale" in with_ln.invariances and "scale" not in without.invariances
+
+
+def test_equivdp3_latent_depends_on_the_cloud(clouds):
+    """The covariance lift makes the latent informative; with p alone (Algorithm 1 taken
+    literally) every VN feature is parallel to its point and the latent is a constant."""
+    other = structured_clouds(3, 96, torch.Generator().manual_seed(7)).float()
+    lifted = seeded_encoder("equivdp3", 0).eval()
+    literal = seeded_encoder("equivdp3", 0, lift="none").eval()
+    with torch.no_grad():
+        z_a, z_b = lifted(clouds), lifted(other)
+        assert ((z_a - z_b).norm(dim=1) > 0.05 * z_a.norm(dim=1)).all()
+        y_a, y_b = literal(clouds), literal(other)
+        assert ((y_a - y_b).norm(dim=1) < 1e-3 * y_a.norm(dim=1)).all()

@@ -1,0 +1,130 @@
+"""Each VN layer: rotation equivariance (or invariance), scale homogeneity, gate semantics."""
+
+import pytest
+import torch
+
+from equivdp3.encoders.pointnet import random_rotations
+from equivdp3.encoders.vn import VNBlock, VNGate, VNLinear, VNStdFeature, vn_max_pool
+
+B, N = 4, 50
+
+
+@pytest.fixture
+def gen():
+    return torch.Generator().manual_seed(0)
+
+
+def features(c: int, gen, points: bool = True) -> torch.Tensor:
+    shape = (B, N, 3, c) if points else (B, 3, c)
+    return torch.randn(shape, generator=gen, dtype=torch.float64)
+
+
+def rotate(v: torch.Tensor, rot: torch.Tensor) -> torch.Tensor:
+    """Apply one rotation per batch item to every channel vector (dim -2)."""
+    if v.dim() == 4:
+        return torch.einsum("bij,bnjc->bnic", rot, v)
+    return torch.einsum("bij,bjc->bic", rot, v)
+
+
+def seeded(cls, *args, **kw):
+    torch.manual_seed(0)
+    return cls(*args, **kw).double()
+
+
+def rotations(gen):
+    return random_rotations(B, dtype=torch.float64, generator=gen)
+
+
+def test_vn_linear_is_equivariant_and_linear_in_scale(gen):
+    layer = seeded(VNLinear, 5, 7)
+    v, rot = features(5, gen), rotations(gen)
+    out = layer(v)
+    assert out.shape == (B, N, 3, 7)
+    torch.testing.assert_close(layer(rotate(v, rot)), rotate(out, rot))
+    torch.testing.assert_close(layer(2.5 * v), 2.5 * out)
+    # no bias: the zero feature maps to zero
+    assert not any("bias" in n for n, _ in layer.named_parameters())
+
+
+def test_vn_gate_is_equivariant_and_scale_homogeneous(gen):
+    gate = seeded(VNGate, 6)
+    v, rot = features(6, gen), rotations(gen)
+    out = gate(v)
+    torch.testing.assert_close(gate(rotate(v, rot)), rotate(out, rot))
+    torch.testing.assert_close(gate(0.3 * v), 0.3 * out)
+
+
+def test_vn_gate_keeps_or_zeroes_whole_vectors(gen):
+    gate = seeded(VNGate, 6)
+    v = features(6, gen)
+    q = torch.einsum("oc,bndc->bndo", gate.direction.weight, v)
+    keep = (v * q).sum(dim=2) >= 0  # (B, N, C)
+    expected = torch.where(keep[:, :, None, :], v, torch.zeros_like(v))
+    torch.testing.assert_close(gate(v), expected)
+    assert 0 < keep.float().mean() < 1  # both branches are exercised
+
+
+def test_leaky_gate_scales_rejected_vectors_by_alpha(gen):
+    gate = seeded(VNGate, 4, alpha=0.25)
+    hard = seeded(VNGate, 4, alpha=0.0)
+    v = features(4, gen)
+    kept = hard(v)
+    rejected = v - kept  # the vectors the hard gate zeroed
+    torch.testing.assert_close(gate(v), kept + 0.25 * rejected)
+
+
+def test_gate_surrogate_trains_direction_without_changing_forward(gen):
+    v = features(6, gen).requires_grad_(True)
+    st = seeded(VNGate, 6, surrogate_temperature=0.1)
+    pure = seeded(VNGate, 6, surrogate_temperature=None)
+    out_st, out_pure = st(v), pure(v)
+    torch.testing.assert_close(out_st, out_pure, rtol=0, atol=0)
+    out_st.pow(2).sum().backward()
+    assert st.direction.weight.grad.abs().sum() > 0
+    out_pure.pow(2).sum().backward()
+    assert pure.direction.weight.grad is None or pure.direction.weight.grad.abs().sum() == 0
+
+
+def test_vn_block_matches_linear_then_gate(gen):
+    block = seeded(VNBlock, 3, 8)
+    v, rot = features(3, gen), rotations(gen)
+    torch.testing.assert_close(block(v), block.gate(block.linear(v)))
+    torch.testing.assert_close(block(rotate(v, rot)), rotate(block(v), rot))
+
+
+def test_max_pool_by_norm_picks_the_longest_vector_per_channel(gen):
+    v, rot = features(5, gen), rotations(gen)
+    pooled = vn_max_pool(v)
+    assert pooled.shape == (B, 3, 5)
+    idx = v.norm(dim=2).argmax(dim=1)  # (B, C)
+    for b in range(B):
+        for c in range(5):
+            torch.testing.assert_close(pooled[b, :, c], v[b, idx[b, c], :, c])
+    torch.testing.assert_close(vn_max_pool(rotate(v, rot)), rotate(pooled, rot))
+    perm = torch.randperm(N, generator=gen)
+    torch.testing.assert_close(vn_max_pool(v[:, perm]), pooled)
+    torch.testing.assert_close(vn_max_pool(3.0 * v), 3.0 * pooled)
+
+
+def test_std_feature_is_invariant_and_quadratic_in_scale(gen):
+    std = seeded(VNStdFeature, 16, (8, 4))
+    v, rot = features(16, gen, points=False), rotations(gen)
+    out = std(v)
+    assert out.shape == (B, 48)
+    frame = std.frame(v)
+    assert frame.shape == (B, 3, 3)
+    torch.testing.assert_close(std.frame(rotate(v, rot)), rotate(frame, rot))
+    torch.testing.assert_close(std(rotate(v, rot)), out)
+    torch.testing.assert_close(std(2.0 * v), 4.0 * out)
+    # the scalars are the channels' coordinates on the frame
+    coords = torch.einsum("bd,bdk->bk", v[:, :, 3], frame)
+    torch.testing.assert_close(out.reshape(B, 16, 3)[:, 3], coords)
+
+
+def test_layers_reject_bad_widths():
+    with pytest.raises(ValueError):
+        VNLinear(0, 3)
+    with pytest.raises(ValueError):
+        VNGate(3, alpha=1.5)
+    with pytest.raises(ValueError):
+        VNGate(3, surrogate_temperature=0.0)
