@@ -151,7 +151,7 @@ def subgoal_bars(
             ax.set_ylim(0, 105)
             ax.grid(axis="y", alpha=0.3)
         axes[0].set_ylabel("reached (%)")
-        fig.suptitle(f"{task_title(task)}: subgoals reached", fontsize=10)
+        fig.suptitle(f"{task_title(task)}: subgoals reached", fontsize=10, y=1.06)
         handles, labels = axes[0].get_legend_handles_labels()
         fig.legend(
             handles,
