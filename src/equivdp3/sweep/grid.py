@@ -65,6 +65,7 @@ class Grid:
     preset: str = "paper"
     runner: str = "sync"
     eval_workers: int = 1
+    eval_max_steps: int | None = None  # cap episodes below the task limit (smoke sweeps only)
     experts: bool = True
     device: str = "cpu"
     train: dict[str, Any] = field(default_factory=dict)
@@ -74,7 +75,8 @@ class Grid:
             raise GridError("grid 'tasks' is empty; expected at least one of " + ", ".join(TASKS))
         self.tasks = {k: _task_data(k, v) for k, v in self.tasks.items()}
         _subset("tasks", list(self.tasks), TASKS)
-        _subset("encoders", self.encoders, ENCODERS)
+        if self.encoders or not self.experts:  # an expert-only grid may list no encoder
+            _subset("encoders", self.encoders, ENCODERS)
         _subset("conditions", self.conditions, CONDITIONS)
         if not self.budgets or any(not _posint(b) for b in self.budgets):
             raise GridError(f"grid 'budgets' must be positive integers, got {self.budgets!r}")
@@ -97,6 +99,10 @@ class Grid:
         if not _posint(self.eval_workers):
             raise GridError(
                 f"grid 'eval_workers' must be a positive int, got {self.eval_workers!r}"
+            )
+        if self.eval_max_steps is not None and not _posint(self.eval_max_steps):
+            raise GridError(
+                f"grid 'eval_max_steps' must be null or a positive int, got {self.eval_max_steps!r}"
             )
         if not isinstance(self.train, dict):
             raise GridError(f"grid 'train' must be a mapping of overrides, got {self.train!r}")

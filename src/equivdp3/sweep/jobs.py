@@ -72,6 +72,7 @@ class EvalJob:
     runner: str = "sync"
     workers: int = 1
     device: str = "cpu"
+    max_steps: int | None = None
     label: str = ""
 
     @property
@@ -91,6 +92,7 @@ class EvalJob:
             runner=self.runner,
             workers=self.workers,
             device=self.device,
+            max_steps=self.max_steps,
             progress=False,
         )
 

@@ -53,6 +53,7 @@ def plan(
                             runner=grid.runner,
                             workers=grid.eval_workers,
                             device=grid.device,
+                            max_steps=grid.eval_max_steps,
                             label=label,
                         )
                         for c in grid.conditions
@@ -71,6 +72,7 @@ def plan(
                     runner=grid.runner,
                     workers=grid.eval_workers,
                     device=grid.device,
+                    max_steps=grid.eval_max_steps,
                     label=f"{task}/expert",
                 )
                 for c in grid.conditions
@@ -88,9 +90,13 @@ def missing_datasets(grid: Grid, data_root: Path) -> dict[str, Path]:
     }
 
 
-def check_datasets(grid: Grid, data_root: Path) -> None:
+def check_datasets(grid: Grid, data_root: Path, tasks: set[str]) -> None:
+    """Raise DatasetMissing for the ``tasks`` (those with training still to do) whose
+    dataset is absent and has no generate recipe."""
     missing = {
-        t: p for t, p in missing_datasets(grid, data_root).items() if not grid.tasks[t].generate
+        t: p
+        for t, p in missing_datasets(grid, data_root).items()
+        if t in tasks and not grid.tasks[t].generate
     }
     if missing:
         lines = "; ".join(f"{t}: {p}" for t, p in missing.items())

@@ -14,7 +14,7 @@ from typing import Any
 
 from equivdp3.io import atomic_write_json
 from equivdp3.sweep.grid import Grid
-from equivdp3.sweep.jobs import Chain
+from equivdp3.sweep.jobs import Chain, TrainJob
 from equivdp3.sweep.launchers.base import Launcher
 from equivdp3.sweep.plan import check_datasets, plan
 from equivdp3.sweep.status import SweepStatus, sweep_status
@@ -46,9 +46,12 @@ def run_sweep(
     state = state_dir_of(out)
     if dry_run:
         return SweepResult(chains, [], sweep_status(chains, state))
-    check_datasets(grid, data_root)
-    atomic_write_json(state / "grid.json", grid.to_json())
     status = sweep_status(chains, state)
+    training = {
+        j.task for c in chains for j in c.jobs if isinstance(j, TrainJob) and status.states[j.key] != "done"
+    }
+    check_datasets(grid, data_root, training)
+    atomic_write_json(state / "grid.json", grid.to_json())
     todo = [c for c in chains if any(status.states[j.key] != "done" for j in c.jobs)]
     outcomes = launcher.run(todo, str(state))
     return SweepResult(chains, outcomes, sweep_status(chains, state))

@@ -1,0 +1,88 @@
+"""Launchers run real evaluation chains; re-running skips finished jobs; status counts."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from equivdp3.sweep.grid import load_grid
+from equivdp3.sweep.launchers import make_launcher
+from equivdp3.sweep.plan import plan
+from equivdp3.sweep.run import run_sweep, state_dir_of
+from equivdp3.sweep.status import sweep_status
+
+from conftest import write_grid
+
+
+def _check_done(out, result):
+    assert all(o["ok"] for o in result.outcomes), result.outcomes
+    assert result.status.finished
+    for cond in ("id", "camera"):
+        info = json.loads((out / "runs/pick_place/expert/eval" / cond / "eval_info.json").read_text())
+        assert info["policy_id"] == "expert:pick_place" and info["aggregated"]["n_episodes"] == 1
+        assert info["per_episode"][0]["length"] <= 8
+
+
+def test_local_launcher_is_idempotent(tmp_path):
+    grid = load_grid(write_grid(tmp_path / "g.yaml", tmp_path / "absent.zarr"))
+    out = tmp_path / "sweep"
+    result = run_sweep(grid, make_launcher("local", jobs=1), out)
+    _check_done(out, result)
+    assert set(result.outcomes[0]["jobs"].values()) == {"ran"}
+    again = run_sweep(grid, make_launcher("local", jobs=1), out)
+    assert again.outcomes == []  # nothing left to launch
+    # a chain handed over anyway skips its finished jobs
+    from equivdp3.sweep.chain import run_chain
+
+    chain = plan(grid, out, tmp_path)[0]
+    assert set(run_chain(chain, str(state_dir_of(out)))["jobs"].values()) == {"skipped"}
+
+
+def test_ray_launcher_on_a_local_instance(tmp_path):
+    pytest.importorskip("ray")
+    grid = load_grid(write_grid(tmp_path / "g.yaml", tmp_path / "absent.zarr"))
+    out = tmp_path / "sweep"
+    launcher = make_launcher("ray", init_kwargs={"num_cpus": 2, "include_dashboard": False})
+    _check_done(out, run_sweep(grid, launcher, out))
+
+
+def test_slurm_array_built_and_run_with_submitit(tmp_path):
+    pytest.importorskip("submitit")
+    grid = load_grid(write_grid(tmp_path / "g.yaml", tmp_path / "absent.zarr"))
+    out = tmp_path / "sweep"
+    launcher = make_launcher(
+        "slurm",
+        folder=tmp_path / "slurm",
+        partition="gpu",
+        time_min=90,
+        gpus_per_node=1,
+        cpus_per_task=4,
+        array_parallelism=3,
+        cluster="debug",
+    )
+    header = launcher.sbatch_preview(5)
+    for line in (
+        "#SBATCH --array=0-4%3",
+        "#SBATCH --partition=gpu",
+        "#SBATCH --time=90",
+        "#SBATCH --gpus-per-node=1",
+        "#SBATCH --cpus-per-task=4",
+    ):
+        assert line in header
+    _check_done(out, run_sweep(grid, launcher, out))
+
+
+def test_status_reports_failed_and_stale(tmp_path):
+    from equivdp3.sweep.markers import write_marker
+
+    grid = load_grid(write_grid(tmp_path / "g.yaml", tmp_path / "absent.zarr"))
+    out = tmp_path / "sweep"
+    chains = plan(grid, out, tmp_path)
+    keys = [j.key for c in chains for j in c.jobs]
+    state = state_dir_of(out)
+    write_marker(state, keys[0], "failed", error="RuntimeError('boom')")
+    write_marker(state, keys[1], "running", pid=2**22 + 12345)  # no such process here
+    st = sweep_status(chains, state)
+    assert st.states == {keys[0]: "failed", keys[1]: "stale"}
+    assert st.counts("eval")["failed"] == 1 and "boom" in st.format()
