@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 import yaml
 
 
@@ -24,3 +25,9 @@ def write_grid(path: Path, dataset: Path, **overrides) -> Path:
     }
     path.write_text(yaml.safe_dump(grid))
     return path
+
+
+@pytest.fixture
+def tiny_grid():
+    """The grid writer, as a fixture (tests do not import conftest)."""
+    return write_grid

@@ -12,20 +12,20 @@ from equivdp3.sweep.plan import plan
 from equivdp3.sweep.run import run_sweep, state_dir_of
 from equivdp3.sweep.status import sweep_status
 
-from conftest import write_grid
-
 
 def _check_done(out, result):
     assert all(o["ok"] for o in result.outcomes), result.outcomes
     assert result.status.finished
     for cond in ("id", "camera"):
-        info = json.loads((out / "runs/pick_place/expert/eval" / cond / "eval_info.json").read_text())
+        info = json.loads(
+            (out / "runs/pick_place/expert/eval" / cond / "eval_info.json").read_text()
+        )
         assert info["policy_id"] == "expert:pick_place" and info["aggregated"]["n_episodes"] == 1
         assert info["per_episode"][0]["length"] <= 8
 
 
-def test_local_launcher_is_idempotent(tmp_path):
-    grid = load_grid(write_grid(tmp_path / "g.yaml", tmp_path / "absent.zarr"))
+def test_local_launcher_is_idempotent(tmp_path, tiny_grid):
+    grid = load_grid(tiny_grid(tmp_path / "g.yaml", tmp_path / "absent.zarr"))
     out = tmp_path / "sweep"
     result = run_sweep(grid, make_launcher("local", jobs=1), out)
     _check_done(out, result)
@@ -39,17 +39,17 @@ def test_local_launcher_is_idempotent(tmp_path):
     assert set(run_chain(chain, str(state_dir_of(out)))["jobs"].values()) == {"skipped"}
 
 
-def test_ray_launcher_on_a_local_instance(tmp_path):
+def test_ray_launcher_on_a_local_instance(tmp_path, tiny_grid):
     pytest.importorskip("ray")
-    grid = load_grid(write_grid(tmp_path / "g.yaml", tmp_path / "absent.zarr"))
+    grid = load_grid(tiny_grid(tmp_path / "g.yaml", tmp_path / "absent.zarr"))
     out = tmp_path / "sweep"
     launcher = make_launcher("ray", init_kwargs={"num_cpus": 2, "include_dashboard": False})
     _check_done(out, run_sweep(grid, launcher, out))
 
 
-def test_slurm_array_built_and_run_with_submitit(tmp_path):
+def test_slurm_array_built_and_run_with_submitit(tmp_path, tiny_grid):
     pytest.importorskip("submitit")
-    grid = load_grid(write_grid(tmp_path / "g.yaml", tmp_path / "absent.zarr"))
+    grid = load_grid(tiny_grid(tmp_path / "g.yaml", tmp_path / "absent.zarr"))
     out = tmp_path / "sweep"
     launcher = make_launcher(
         "slurm",
@@ -73,10 +73,10 @@ def test_slurm_array_built_and_run_with_submitit(tmp_path):
     _check_done(out, run_sweep(grid, launcher, out))
 
 
-def test_status_reports_failed_and_stale(tmp_path):
+def test_status_reports_failed_and_stale(tmp_path, tiny_grid):
     from equivdp3.sweep.markers import write_marker
 
-    grid = load_grid(write_grid(tmp_path / "g.yaml", tmp_path / "absent.zarr"))
+    grid = load_grid(tiny_grid(tmp_path / "g.yaml", tmp_path / "absent.zarr"))
     out = tmp_path / "sweep"
     chains = plan(grid, out, tmp_path)
     keys = [j.key for c in chains for j in c.jobs]
