@@ -12,10 +12,9 @@ from equivdp3.robot.assets import load_g1_spec  # noqa: E402
 from equivdp3.robot.exceptions import LocomotionConfigError  # noqa: E402
 from equivdp3.robot.locomotion import (  # noqa: E402
     GaitClock,
-    LegController,
     LocomotionConfig,
+    LocomotionController,
     OnnxLocomotionPolicy,
-    fall_check,
 )
 
 
@@ -40,12 +39,11 @@ def _run(model, data, ctl, base_vel, seconds):
     """Run the policy; return (body-frame net displacement, yaw change, fell)."""
     p0, yaw0 = data.qpos[:2].copy(), _yaw(data)
     for _ in range(int(round(seconds * 50))):
-        ctl.set_command(np.asarray(base_vel, dtype=float))
-        ctl.update(data)
+        ctl.step_targets(model, data, np.asarray(base_vel, dtype=float))
         for _ in range(4):
             ctl.apply(data)
             mujoco.mj_step(model, data)
-        if fall_check(data, ctl.config):
+        if ctl.fallen(data):
             return None, None, True
     c, s = np.cos(yaw0), np.sin(yaw0)
     d = data.qpos[:2] - p0
@@ -74,7 +72,7 @@ def test_gait_clock_freezes_standing_and_advances_walking():
 def test_observation_layout_and_default_arms(policy):
     model = _model()
     data = mujoco.MjData(model)
-    ctl = LegController(model, LocomotionConfig(), policy=policy)
+    ctl = LocomotionController(LocomotionConfig(), policy=policy)
     ctl.init_posture(model, data)
     arm = np.flatnonzero(ctl.is_arm)
     data.qpos[ctl.qpos_adr[arm]] += 0.3  # the arms are elsewhere: the policy must not see it
@@ -85,12 +83,13 @@ def test_observation_layout_and_default_arms(policy):
     np.testing.assert_allclose(obs[33:35], [0.3, -0.2])  # command_lin_vel
     np.testing.assert_allclose(obs[37:66], 0.0, atol=1e-12)  # dof_pos at the default posture
     np.testing.assert_allclose(obs[95:98], [0, 0, -1], atol=1e-9)  # upright projected gravity
-    measured = LegController(model, LocomotionConfig(arm_observation="measured"), policy=policy)
+    measured = LocomotionController(LocomotionConfig(arm_observation="measured"), policy=policy)
+    measured.reset(model, data)
     assert np.allclose(measured.observation(data)[37:66][arm], 0.3)
 
 
 def test_commands_clipped_to_policy_range(policy):
-    ctl = LegController(_model(), LocomotionConfig(), policy=policy)
+    ctl = LocomotionController(LocomotionConfig(), policy=policy)
     names = ctl.set_command(np.array([2.0, 0.0, -3.0]))
     assert names == ["vx", "wz"]
     np.testing.assert_allclose(ctl.command.base_vel, [1.0, 0.0, -1.0])
@@ -104,8 +103,8 @@ def test_stands_walks_turns_and_sidesteps(policy):
     """Measured recipe (facts.md 4): no fall; vx 0.5 -> ~0.4 m/s, yaw ~95 %, sideways ~55 %."""
     model = _model()
     data = mujoco.MjData(model)
-    ctl = LegController(
-        model, LocomotionConfig(torque_joints="all", arm_observation="measured"), policy=policy
+    ctl = LocomotionController(
+        LocomotionConfig(torque_joints="all", arm_observation="measured"), policy=policy
     )
     ctl.init_posture(model, data)
 

@@ -206,10 +206,13 @@ class LocomotionConfig:
             raise LocomotionConfigError(
                 f"arm_observation must be 'default' or 'measured', got {self.arm_observation!r}"
             )
-        if len(self.torso_limits) != 3 or any(not 0 <= v <= 0.52 for v in self.torso_limits):
+        joint_range = (0.52, 0.52, 2.618)  # waist roll, pitch, yaw joint limits (rad)
+        if len(self.torso_limits) != 3 or any(
+            not 0 <= v <= r for v, r in zip(self.torso_limits, joint_range, strict=True)
+        ):
             raise LocomotionConfigError(
-                f"torso_limits must be three values in [0, 0.52] rad (the waist joint range), "
-                f"got {self.torso_limits!r}"
+                f"torso_limits must be (roll, pitch, yaw) within [0, {joint_range}] rad (the "
+                f"waist joint ranges), got {self.torso_limits!r}"
             )
         if abs(self.physics_dt * self.substeps - self.control_dt) > 1e-9:
             raise LocomotionConfigError(
@@ -266,67 +269,94 @@ class LegCommand:
     torso_rpy: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
-class LegController:
+class LocomotionController:
     """Drives the G1's legs and waist with the frozen locomotion policy.
 
-    Usage per 50 Hz control step: ``set_command(...)``, ``update(data)`` (one policy call), then
-    for each of the physics substeps ``apply(data)`` (torque PD into ``data.ctrl``) and
-    ``mujoco.mj_step``. The model must be the G1 with a free-floating pelvis and one motor per
-    torque-driven joint named like the joint (the holosoma MJCF).
+    Implements the env's leg-controller protocol (``sim.env.LegController``): ``reset(model,
+    data)`` at episode start and ``compute(model, data, command)`` once per 50 Hz control step,
+    returning position targets for the 15 leg + waist joints (``g1.JOINTS`` order) that the env
+    tracks with torque PD at 200 Hz. From the 23-d command it consumes ``[16:19]`` (vx, vy, wz,
+    clipped to the policy's command range), ``[20:23]`` (torso roll, pitch, yaw: offsets of the
+    waist targets within ``config.torso_limits``) and records ``[19]`` (base height: the policy
+    has no height input, so it is accepted and not acted on).
+
+    Without the env (tests, benchmarks), ``step_targets(data, base_vel)`` plus ``apply(data)``
+    per physics substep run the same loop with the policy's own ONNX gains.
     """
 
-    def __init__(self, model, config: LocomotionConfig | None = None, policy=None):
-        import mujoco
+    def __init__(self, config: LocomotionConfig | None = None, policy=None):
 
         self.config = config or LocomotionConfig()
         self.policy = policy or OnnxLocomotionPolicy.from_assets(self.config.policy)
         meta = self.policy.meta
         self.meta = meta
+        self.q_default = np.array([default_joint_pos(n) for n in meta.dof_names])
+        self.is_arm = np.array([not is_leg_or_waist(n) for n in meta.dof_names])
+        self.num_returned = int(np.count_nonzero(~self.is_arm))
+        if not np.all(~self.is_arm[: self.num_returned]):
+            raise LocomotionPolicyError(
+                f"expected the policy's dof_names to list legs and waist before the arms, got "
+                f"{meta.dof_names}"
+            )
+        self.waist_idx = np.array([meta.dof_names.index(n) for n in WAIST_JOINTS])  # y, r, p
+        all_joints = self.config.torque_joints == "all"
+        self.driven = np.arange(NUM_DOF) if all_joints else np.flatnonzero(~self.is_arm)
+        self._pd_gains = (meta.kp[self.driven], meta.kd[self.driven])
+        self.clock = GaitClock(self.config.gait_period_s, self.config.control_dt)
+        self._model_id: int | None = None
+        self.base_height: float | None = None
+        self._clear()
+
+    # ------------------------------------------------------------------ binding
+    def _bind(self, model) -> None:
+        """Index arrays for this model, computed once (facts.md 10)."""
+        import mujoco
+
+        from equivdp3.robot.pd import JointPD
+
+        if self._model_id == id(model):
+            return
         if abs(model.opt.timestep - self.config.physics_dt) > 1e-12:
             raise LocomotionConfigError(
                 f"the model's timestep is {model.opt.timestep}, the policy runs at "
                 f"physics_dt {self.config.physics_dt}; set model.opt.timestep"
             )
         jid = []
-        for name in meta.dof_names:
+        for name in self.meta.dof_names:
             j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
             if j < 0:
                 raise LocomotionPolicyError(f"the model has no joint {name!r} the policy drives")
             jid.append(j)
+        base = _root_free_joint(model, int(model.jnt_bodyid[jid[0]]))
+        self.base_qadr = int(model.jnt_qposadr[base])
+        self.base_dadr = int(model.jnt_dofadr[base])
         self.qpos_adr = model.jnt_qposadr[jid].astype(int)
         self.dof_adr = model.jnt_dofadr[jid].astype(int)
-        self.q_default = np.array([default_joint_pos(n) for n in meta.dof_names])
-        self.is_arm = np.array([not is_leg_or_waist(n) for n in meta.dof_names])
-        self.waist_idx = np.array([meta.dof_names.index(n) for n in WAIST_JOINTS])  # y, r, p
-        driven = (
-            ~self.is_arm
-            if self.config.torque_joints == "legs_waist"
-            else ~np.zeros_like(self.is_arm)
-        )
-        self.driven = np.flatnonzero(driven)
         act = []
         for i in self.driven:
-            a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, meta.dof_names[i])
-            if a < 0:
+            a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, self.meta.dof_names[i])
+            if a < 0 or model.actuator_biastype[a] != mujoco.mjtBias.mjBIAS_NONE:
                 raise LocomotionPolicyError(
-                    f"the model has no actuator {meta.dof_names[i]!r}; the legs and waist need "
-                    "one torque motor per joint, named like the joint"
+                    f"expected a torque motor named {self.meta.dof_names[i]!r}; the policy's "
+                    "joints need one plain motor each"
                 )
             act.append(a)
         self.actuator_ids = np.asarray(act, dtype=int)
-        self.effort_limit = model.actuator_ctrlrange[self.actuator_ids, 1].copy()
-        self.kp = meta.kp[self.driven]
-        self.kd = meta.kd[self.driven]
-        self.clock = GaitClock(self.config.gait_period_s, self.config.control_dt)
-        self.reset()
+        self._pd = JointPD(*self._pd_gains, model.actuator_ctrlrange[self.actuator_ids, 1])
+        self._model_id = id(model)
 
     # ------------------------------------------------------------------ state
-    def reset(self) -> None:
+    def _clear(self) -> None:
         self.last_action = np.zeros(NUM_DOF)
         self.q_target = self.q_default.copy()
         self.command = LegCommand()
         self.clipped: list[str] = []
         self.clock.reset()
+
+    def reset(self, model, data) -> None:
+        """Start an episode: zero last action, gait clock standing, command hold."""
+        self._bind(model)
+        self._clear()
 
     def set_command(
         self,
@@ -342,17 +372,14 @@ class LegController:
         names = [
             n for n, a, b in zip(("vx", "vy", "wz"), base_vel, clipped_vel, strict=True) if a != b
         ]
-        rpy = np.zeros(3) if torso_rpy is None else np.asarray(torso_rpy, dtype=np.float64)
         limits = np.asarray(self.config.torso_limits)
+        rpy = np.zeros(3) if torso_rpy is None else np.asarray(torso_rpy, dtype=np.float64)
         rpy_clipped = np.clip(rpy, -limits, limits)
-        names += [
-            n
-            for n, a, b in zip(
-                ("torso_roll", "torso_pitch", "torso_yaw"), rpy, rpy_clipped, strict=True
-            )
-            if a != b and np.any(limits > 0)
-        ]
+        if np.any(limits > 0):
+            axes = ("torso_roll", "torso_pitch", "torso_yaw")
+            names += [n for n, a, b in zip(axes, rpy, rpy_clipped, strict=True) if a != b]
         self.command = LegCommand(clipped_vel, base_height, rpy_clipped)
+        self.base_height = base_height
         self.clipped = names
         return names
 
@@ -364,9 +391,10 @@ class LegController:
         if self.config.arm_observation == "default":
             q[self.is_arm] = 0.0
             qd[self.is_arm] = 0.0
-        world_R_pelvis = _quat_to_rot(data.qpos[3:7])
+        b = self.base_qadr
+        world_R_pelvis = _quat_to_rot(data.qpos[b + 3 : b + 7])
         gravity_pelvis = world_R_pelvis.T @ np.array([0.0, 0.0, -1.0])
-        ang_vel_pelvis = data.qvel[3:6]  # free-joint angular velocity is in the body frame
+        ang_vel_pelvis = data.qvel[self.base_dadr + 3 : self.base_dadr + 6]  # body frame
         v = self.command.base_vel
         phase = self.clock.phase
         return np.concatenate(
@@ -402,33 +430,70 @@ class LegController:
         self.q_target = q_target
         return q_target
 
-    def torques(self, data) -> np.ndarray:
-        """tau = kp (q_target - q) - kd qd on the driven joints, clipped to the effort limits."""
-        i = self.driven
-        q = data.qpos[self.qpos_adr[i]]
-        qd = data.qvel[self.dof_adr[i]]
-        tau = self.kp * (self.q_target[i] - q) - self.kd * qd
-        return np.clip(tau, -self.effort_limit, self.effort_limit)
+    def compute(self, model, data, command: np.ndarray) -> np.ndarray:
+        """The env hook: 23-d command in, 15 leg + waist position targets out."""
+        from equivdp3.spec import Command
+
+        self._bind(model)
+        command = np.asarray(command, dtype=np.float64)
+        self.set_command(
+            command[Command.BASE_VEL],
+            float(command[Command.BASE_HEIGHT][0]),
+            command[Command.TORSO_RPY],
+        )
+        return self.update(data)[: self.num_returned].copy()
+
+    def step_targets(self, model, data, base_vel) -> np.ndarray:
+        """Stand-alone use: set (vx, vy, wz), run one policy step; returns q_target (29)."""
+        self._bind(model)
+        self.set_command(base_vel)
+        return self.update(data)
 
     def apply(self, data) -> None:
-        """Write this substep's PD torques into the driven joints' motors."""
-        data.ctrl[self.actuator_ids] = self.torques(data)
+        """Stand-alone use: this substep's PD torques into the driven joints' motors."""
+        i = self.driven
+        q, qd = data.qpos[self.qpos_adr[i]], data.qvel[self.dof_adr[i]]
+        data.ctrl[self.actuator_ids] = self._pd.torque(self.q_target[i], q, qd)
 
     def init_posture(self, model, data, pelvis_xy=(0.0, 0.0), yaw: float = 0.0) -> None:
-        """Place the robot in its default posture, feet on a floor at z = 0, at rest."""
-        import mujoco
-
-        data.qpos[:] = model.qpos0
+        """Stand-alone use: default posture, at rest, feet on the floor (z = 0)."""
+        self._bind(model)
         data.qvel[:] = 0.0
         data.qpos[self.qpos_adr] = self.q_default
-        data.qpos[0:2] = pelvis_xy
-        data.qpos[2] = 1.0
-        data.qpos[3:7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
-        mujoco.mj_kinematics(model, data)
-        lowest = _lowest_foot_z(model, data)
-        data.qpos[2] -= lowest
-        mujoco.mj_forward(model, data)
-        self.reset()
+        stand_on_floor(model, data, self.base_qadr, pelvis_xy, yaw)
+        self._clear()
+
+    def fallen(self, data, floor_z: float = 0.0) -> bool:
+        b = self.base_qadr
+        return fall_check(data.qpos[b : b + 7], self.config, floor_z)
+
+
+def stand_on_floor(model, data, base_qadr: int, pelvis_xy, yaw: float = 0.0) -> None:
+    """Put the pelvis at ``pelvis_xy`` with heading ``yaw``, upright, at the height where the
+    lowest foot collision point touches the floor (z = 0) for the current joint angles."""
+    import mujoco
+
+    b = base_qadr
+    data.qpos[b : b + 3] = (*pelvis_xy, 1.0)
+    data.qpos[b + 3 : b + 7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
+    mujoco.mj_kinematics(model, data)
+    data.qpos[b + 2] -= _lowest_foot_z(model, data)
+    mujoco.mj_forward(model, data)
+
+
+def _root_free_joint(model, body: int) -> int:
+    """The free joint of the nearest ancestor of ``body`` that has one (the pelvis)."""
+    import mujoco
+
+    while body > 0:
+        for j in range(model.body_jntadr[body], model.body_jntadr[body] + model.body_jntnum[body]):
+            if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE:
+                return j
+        body = int(model.body_parentid[body])
+    raise LocomotionPolicyError(
+        "the locomotion policy needs a free-floating pelvis; the model's legs hang from a fixed "
+        "base (build the scene with fixed_base=False)"
+    )
 
 
 def _lowest_foot_z(model, data) -> float:
@@ -451,11 +516,12 @@ def _lowest_foot_z(model, data) -> float:
     return float(lowest)
 
 
-def fall_check(data, config: LocomotionConfig, floor_z: float = 0.0) -> bool:
+def fall_check(pelvis_pose: np.ndarray, config: LocomotionConfig, floor_z: float = 0.0) -> bool:
     """True when the pelvis is below ``fall_height`` above the floor or tilted beyond the limit.
 
-    Tilt = angle between the pelvis z axis and world z: cos(tilt) = R[2, 2].
+    ``pelvis_pose`` = (x, y, z, qw, qx, qy, qz) in the world; tilt = angle between the pelvis
+    z axis and world z, cos(tilt) = R[2, 2].
     """
-    world_R_pelvis = _quat_to_rot(data.qpos[3:7])
+    world_R_pelvis = _quat_to_rot(np.asarray(pelvis_pose[3:7], dtype=np.float64))
     tilt = np.degrees(np.arccos(np.clip(world_R_pelvis[2, 2], -1.0, 1.0)))
-    return bool(data.qpos[2] - floor_z < config.fall_height or tilt > config.fall_tilt_deg)
+    return bool(pelvis_pose[2] - floor_z < config.fall_height or tilt > config.fall_tilt_deg)

@@ -1,0 +1,5 @@
+"""Named errors for the scripted experts."""
+
+
+class ExpertError(ValueError):
+    """An expert's configuration or segment is invalid, or it was given the wrong env."""
