@@ -1,1 +1,15 @@
-"""train"""
+"""Behaviour-cloning training of the DP3 planner with exact resume."""
+
+from equivdp3.train.config import TRAIN_PRESETS, TrainConfig, make_config
+from equivdp3.train.exceptions import ResumeMismatch, RunExists, TrainConfigError
+from equivdp3.train.loop import train
+
+__all__ = [
+    "TRAIN_PRESETS",
+    "TrainConfig",
+    "make_config",
+    "ResumeMismatch",
+    "RunExists",
+    "TrainConfigError",
+    "train",
+]

@@ -1,0 +1,134 @@
+"""The planner's typed configuration with the paper and cpu presets.
+
+``paper`` is DP3 as the paper runs it: conditioning per observation step [z_pc (128);
+MLP_s(proprio) (64)] over T_obs = 2 steps (384-d), U-Net down widths [512, 1024, 2048],
+256-d step embedding (262.9M U-Net parameters). ``cpu`` keeps every structural choice and
+shrinks the widths so it trains on 2 cores in minutes and plans a chunk in well under 50 ms.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+from equivdp3.policy.exceptions import PolicyConfigError
+
+CLOUD_NORMALISATIONS = ("none", "isotropic")
+
+
+@dataclass
+class PlannerConfig:
+    encoder: str = "equivdp3"
+    latent_dim: int = 128
+    encoder_kwargs: dict[str, Any] = field(default_factory=dict)
+    # shapes: the dataset decides them (28 / 23 / 1024 for our tasks)
+    state_dim: int = 28
+    action_dim: int = 23
+    num_points: int = 1024
+    # windows
+    n_obs_steps: int = 2
+    horizon: int = 16
+    n_action_steps: int = 8
+    # conditioning and U-Net
+    state_mlp_dims: tuple[int, ...] = (64, 64)
+    down_dims: tuple[int, ...] = (512, 1024, 2048)
+    kernel_size: int = 5
+    n_groups: int = 8
+    step_embed_dim: int = 256
+    # diffusion
+    num_train_timesteps: int = 100
+    num_inference_steps: int = 10
+    beta_start: float = 1e-4
+    beta_end: float = 0.02
+    beta_schedule: str = "squaredcos_cap_v2"
+    clip_sample: bool = True
+    prediction_type: str = "sample"
+    # point-cloud normalisation: none, or one isotropic scale fitted on the training split
+    cloud_normalisation: str = "none"
+
+    def __post_init__(self) -> None:
+        self.down_dims = tuple(int(d) for d in self.down_dims)
+        self.state_mlp_dims = tuple(int(d) for d in self.state_mlp_dims)
+        self.encoder_kwargs = dict(self.encoder_kwargs)
+        positive = (
+            "state_dim action_dim num_points n_obs_steps horizon n_action_steps kernel_size "
+            "n_groups step_embed_dim num_train_timesteps num_inference_steps"
+        ).split()
+        for name in positive:
+            if int(getattr(self, name)) < 1:
+                raise PolicyConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.latent_dim < 0:
+            raise PolicyConfigError(f"latent_dim must be >= 0, got {self.latent_dim}")
+        if not self.down_dims or not self.state_mlp_dims:
+            raise PolicyConfigError("down_dims and state_mlp_dims need at least one width")
+        for d in self.down_dims:
+            if d % self.n_groups:
+                raise PolicyConfigError(
+                    f"down_dims {self.down_dims}: every width must divide into n_groups = "
+                    f"{self.n_groups} GroupNorm groups, {d} does not"
+                )
+        factor = 2 ** (len(self.down_dims) - 1)
+        if self.horizon % factor:
+            raise PolicyConfigError(
+                f"horizon {self.horizon} must be divisible by {factor} (2^(levels-1)) for "
+                f"{len(self.down_dims)} U-Net levels"
+            )
+        if self.n_obs_steps - 1 + self.n_action_steps > self.horizon:
+            raise PolicyConfigError(
+                f"n_obs_steps - 1 + n_action_steps = {self.n_obs_steps - 1 + self.n_action_steps}"
+                f" exceeds horizon {self.horizon}: the executed steps must lie in the window"
+            )
+        if self.step_embed_dim % 2:
+            raise PolicyConfigError(f"step_embed_dim must be even, got {self.step_embed_dim}")
+        if self.num_inference_steps > self.num_train_timesteps:
+            raise PolicyConfigError(
+                f"num_inference_steps {self.num_inference_steps} > num_train_timesteps "
+                f"{self.num_train_timesteps}"
+            )
+        if self.prediction_type not in ("sample", "epsilon"):
+            raise PolicyConfigError(
+                f"prediction_type must be 'sample' or 'epsilon', got {self.prediction_type!r}"
+            )
+        if self.cloud_normalisation not in CLOUD_NORMALISATIONS:
+            raise PolicyConfigError(
+                f"cloud_normalisation must be one of {CLOUD_NORMALISATIONS}, got "
+                f"{self.cloud_normalisation!r} (per-axis scaling would break SIM(3) structure)"
+            )
+
+    @property
+    def action_start(self) -> int:
+        """First executed step in the predicted window: the current observation's step."""
+        return self.n_obs_steps - 1
+
+    def to_dict(self) -> dict[str, Any]:
+        out = dataclasses.asdict(self)
+        out["down_dims"] = list(self.down_dims)
+        out["state_mlp_dims"] = list(self.state_mlp_dims)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> PlannerConfig:
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise PolicyConfigError(
+                f"unknown planner config fields {unknown}; known: {sorted(known)}"
+            )
+        return cls(**data)
+
+    def replace(self, **overrides: Any) -> PlannerConfig:
+        return PlannerConfig.from_dict({**self.to_dict(), **overrides})
+
+
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {},
+    "cpu": {"down_dims": (64, 128, 256), "step_embed_dim": 64},
+}
+
+
+def preset(name: str, **overrides: Any) -> PlannerConfig:
+    """The named preset with field overrides, e.g. ``preset("cpu", encoder="pointnet")``."""
+    if name not in PRESETS:
+        raise PolicyConfigError(f"unknown preset {name!r}; available: {sorted(PRESETS)}")
+    return PlannerConfig.from_dict({**PlannerConfig().to_dict(), **PRESETS[name], **overrides})

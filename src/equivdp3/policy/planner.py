@@ -1,0 +1,383 @@
+"""The DP3 diffusion planner: conditioning, x0-prediction diffusion, and the policy API.
+
+Conditioning (per observation step t of T_obs): o_t = [z_pc(P_t); MLP_s(p_t)] with MLP_s the
+two-layer Linear(S, 64) -> ReLU -> Linear(64, 64) on the min-max normalised proprioception;
+o_cond = [o_1; ...; o_T] (384-d for a 128-d encoder, 128-d for blind).
+
+Training (DDPM, K = 100, squaredcos_cap_v2): x0 = normalised action window (H x A),
+x_k = sqrt(abar_k) x0 + sqrt(1 - abar_k) eps, loss = ||f(x_k, k, o_cond) - x0||^2 (the
+network predicts the clean chunk). Inference (DDIM, 10 steps, eta 0) from x_K ~ N(0, I)
+drawn from a seeded generator, then the steps [T_obs - 1, T_obs - 1 + T_act) are executed.
+
+The object has the LeRobot-shaped policy API of docs/architecture.md: ``reset``,
+``select_action`` (observation and action queues), ``predict_action_chunk``,
+``save_pretrained`` / ``from_pretrained`` (config.json + model.safetensors).
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import os
+from collections import deque
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from equivdp3 import encoders
+from equivdp3.io import atomic_write, atomic_write_json
+from equivdp3.policy.config import PlannerConfig
+from equivdp3.policy.exceptions import CheckpointMismatch, InvalidObservation, PolicyConfigError
+from equivdp3.policy.fast import inference_copy
+from equivdp3.policy.normalizer import IsotropicScale, MinMaxNormalizer
+from equivdp3.policy.unet import ConditionalUnet1D
+
+FORMAT = "equivdp3.policy/1"
+PRECISIONS = ("fp32", "bf16", "auto")
+AUTO_BF16_MIN_PARAMS = 20_000_000
+
+
+def build_encoder(config: PlannerConfig) -> encoders.PointCloudEncoder:
+    """``encoders.make(name, ...)`` with latent_dim and, for encoders that take it, ``group =
+    n_obs_steps`` (the T_obs clouds of one sample share pointnet_aug's rotation)."""
+    kwargs = dict(config.encoder_kwargs)
+    try:
+        factory = encoders.registry._REGISTRY[config.encoder]
+    except KeyError:
+        raise encoders.UnknownEncoder(
+            f"unknown encoder {config.encoder!r}; available: {', '.join(encoders.available())}"
+        ) from None
+    params = inspect.signature(factory).parameters
+    if "latent_dim" in params and config.encoder != "blind":
+        kwargs.setdefault("latent_dim", config.latent_dim)
+    if "group" in params:
+        kwargs.setdefault("group", config.n_obs_steps)
+    return encoders.make(config.encoder, **kwargs)
+
+
+def bf16_matrix_units(device: torch.device) -> bool:
+    """True where bf16 matmuls are native: CUDA with bf16, or a CPU with AMX/AVX512-BF16."""
+    if device.type == "cuda":
+        return torch.cuda.is_bf16_supported()
+    if device.type == "cpu":
+        amx = getattr(torch._C._cpu, "_is_amx_tile_supported", None)
+        return bool(amx()) if amx is not None else torch.ops.mkldnn._is_mkldnn_bf16_supported()
+    return False
+
+
+class DP3Planner(nn.Module):
+    """See the module docstring. ``device`` is where weights and computation live; ``seed``
+    seeds the generator of the DDIM initial noise (re-seeded by ``reset(seed)``)."""
+
+    def __init__(self, config: PlannerConfig, device: str | torch.device = "cpu", seed: int = 0):
+        super().__init__()
+        self.config = config
+        self.encoder = build_encoder(config)
+        latent = int(self.encoder.latent_dim)
+        width = config.state_mlp_dims
+        layers: list[nn.Module] = []
+        c_in = config.state_dim
+        for i, c in enumerate(width):
+            layers.append(nn.Linear(c_in, c))
+            if i < len(width) - 1:
+                layers.append(nn.ReLU())
+            c_in = c
+        self.state_mlp = nn.Sequential(*layers)
+        self.step_cond_dim = latent + width[-1]
+        self.cond_dim = config.n_obs_steps * self.step_cond_dim
+        self.unet = ConditionalUnet1D(
+            config.action_dim,
+            self.cond_dim,
+            config.down_dims,
+            config.kernel_size,
+            config.n_groups,
+            config.step_embed_dim,
+        )
+        self.action_normalizer = MinMaxNormalizer(config.action_dim)
+        self.state_normalizer = MinMaxNormalizer(config.state_dim)
+        self.cloud_scale = IsotropicScale()
+        self.device = torch.device(device)
+        self.to(self.device)
+        self._train_scheduler = None
+        self._infer_scheduler = None
+        self._fast_unet: nn.Module | None = None
+        self.precision = "fp32"
+        self.reset(seed)
+
+    # ---------------------------------------------------------------- policy contract
+    @property
+    def n_obs_steps(self) -> int:
+        return self.config.n_obs_steps
+
+    @property
+    def n_action_steps(self) -> int:
+        return self.config.n_action_steps
+
+    def reset(self, seed: int | None = None) -> None:
+        """Empty the queues; with a seed, re-seed the DDIM noise generator."""
+        self._obs_queue: deque = deque(maxlen=self.n_obs_steps)
+        self._action_queue: deque = deque()
+        if seed is not None or not hasattr(self, "_generator"):
+            self._generator = torch.Generator(device="cpu").manual_seed(int(seed or 0))
+
+    def select_action(self, obs: Mapping[str, Any]) -> np.ndarray:
+        """One (A,) command. Re-plans when the action queue is empty; before T_obs steps
+        have been seen, the oldest observation is repeated (as DP3's padding does)."""
+        self._obs_queue.append(obs)
+        if not self._action_queue:
+            history = list(self._obs_queue)
+            history = [history[0]] * (self.n_obs_steps - len(history)) + history
+            self._action_queue.extend(self.predict_action_chunk(history))
+        return self._action_queue.popleft()
+
+    @torch.no_grad()
+    def predict_action_chunk(
+        self, obs_history: Sequence[Mapping[str, Any]], generator: torch.Generator | None = None
+    ) -> np.ndarray:
+        """(n_action_steps, A) numpy chunk from the last n_obs_steps observations, oldest
+        first. Noise comes from ``generator`` or the planner's own seeded one."""
+        points, state = self._stack_history(obs_history)
+        chunk = self.sample(points[None], state[None], generator=generator)
+        return chunk[0].float().cpu().numpy()
+
+    def _stack_history(self, history: Sequence[Mapping[str, Any]]):
+        if len(history) != self.n_obs_steps:
+            raise InvalidObservation(
+                f"expected the last {self.n_obs_steps} observations, got {len(history)}"
+            )
+        clouds, states = [], []
+        for i, obs in enumerate(history):
+            for key in ("point_cloud", "state"):
+                if key not in obs:
+                    raise InvalidObservation(f"observation {i} has no {key!r}: keys {list(obs)}")
+            clouds.append(torch.as_tensor(np.asarray(obs["point_cloud"]), dtype=torch.float32))
+            s = torch.as_tensor(np.asarray(obs["state"]), dtype=torch.float32)
+            if s.shape != (self.config.state_dim,):
+                raise InvalidObservation(
+                    f"observation {i}: state has shape {tuple(s.shape)}, expected "
+                    f"({self.config.state_dim},)"
+                )
+            if not torch.isfinite(s).all():
+                raise InvalidObservation(f"observation {i}: state holds NaN/inf: {s.tolist()}")
+            states.append(s)
+        shapes = {tuple(c.shape) for c in clouds}
+        if len(shapes) != 1:
+            raise InvalidObservation(f"observation clouds differ in shape: {sorted(shapes)}")
+        return torch.stack(clouds).to(self.device), torch.stack(states).to(self.device)
+
+    # ---------------------------------------------------------------- model
+    def fit_normalizers(self, action: torch.Tensor, state: torch.Tensor, points=None) -> None:
+        """Fit on the training split: action (..., A), state (..., S), points (..., 3)."""
+        self.action_normalizer.fit(torch.as_tensor(action))
+        self.state_normalizer.fit(torch.as_tensor(state))
+        if self.config.cloud_normalisation == "isotropic":
+            if points is None:
+                raise PolicyConfigError("cloud_normalisation='isotropic' needs training clouds")
+            self.cloud_scale.fit(torch.as_tensor(points))
+
+    def condition(self, points: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
+        """points (B, T_obs, N, 3), state (B, T_obs, S) -> o_cond (B, T_obs * (L + 64)).
+        The encoder sees (B * T_obs, N, 3) with each sample's T_obs clouds consecutive."""
+        b, t = state.shape[:2]
+        if points.dim() != 4:
+            raise encoders.InvalidPointCloud(
+                f"expected clouds of shape (B, T_obs, N, 3), got {tuple(points.shape)}"
+            )
+        flat = points.reshape(b * t, *points.shape[2:])
+        if self.config.cloud_normalisation == "isotropic" and flat.shape[-1] == 3:
+            flat = self.cloud_scale(flat)
+        z = self.encoder(flat)
+        s = self.state_mlp(self.state_normalizer.normalize(state.reshape(b * t, -1)))
+        return torch.cat([z.to(s.dtype), s], dim=-1).reshape(b, -1)
+
+    def _schedulers(self):
+        if self._train_scheduler is None:
+            from diffusers import DDIMScheduler, DDPMScheduler  # lazy: ~2 s import
+
+            c = self.config
+            common = dict(
+                num_train_timesteps=c.num_train_timesteps,
+                beta_start=c.beta_start,
+                beta_end=c.beta_end,
+                beta_schedule=c.beta_schedule,
+                clip_sample=c.clip_sample,
+                prediction_type=c.prediction_type,
+            )
+            self._train_scheduler = DDPMScheduler(variance_type="fixed_small", **common)
+            self._infer_scheduler = DDIMScheduler(set_alpha_to_one=True, steps_offset=0, **common)
+        return self._train_scheduler, self._infer_scheduler
+
+    def compute_loss(
+        self, batch: Mapping[str, torch.Tensor], generator: torch.Generator | None = None
+    ) -> torch.Tensor:
+        """batch: point_cloud (B, T_obs, N, 3), state (B, T_obs, S), action (B, H, A), raw
+        units. Noise and steps are drawn from ``generator`` (on the batch's device)."""
+        scheduler, _ = self._schedulers()
+        x0 = self.action_normalizer.normalize(batch["action"])
+        cond = self.condition(batch["point_cloud"], batch["state"])
+        b = x0.shape[0]
+        noise = torch.randn(x0.shape, generator=generator, device=x0.device, dtype=x0.dtype)
+        steps = torch.randint(
+            0, scheduler.config.num_train_timesteps, (b,), generator=generator, device=x0.device
+        )
+        noisy = scheduler.add_noise(x0, noise, steps)
+        pred = self.unet(noisy, steps, cond)
+        target = x0 if self.config.prediction_type == "sample" else noise
+        return F.mse_loss(pred, target)
+
+    # ---------------------------------------------------------------- inference paths
+    def set_inference(self, precision: str = "fp32", compile: bool = False) -> str:
+        """Choose the inference path; returns the precision in use.
+
+        ``fp32``: the plain eager path. ``bf16``: ``fast.inference_copy`` of the U-Net, bf16
+        weights with convolutions as GEMMs (B = 1 planning is bound by reading the weights;
+        the encoder, the conditioning and the DDIM update stay float32). ``auto``: bf16 where
+        the device has bf16 matrix units (AMX, CUDA) and the U-Net is large enough
+        (>= ``AUTO_BF16_MIN_PARAMS``) for weight traffic to dominate, else fp32 (small
+        networks are bound by per-op overhead, which casts only add to). ``compile`` wraps
+        the U-Net in torch.compile (CUDA: mode "reduce-overhead", i.e. CUDA graphs). Call it
+        again after changing the weights: the bf16 copy is taken now."""
+        if precision not in PRECISIONS:
+            raise PolicyConfigError(f"precision must be one of {PRECISIONS}, got {precision!r}")
+        if precision == "auto":
+            big = self.num_parameters(self.unet) >= AUTO_BF16_MIN_PARAMS
+            precision = "bf16" if big and bf16_matrix_units(self.device) else "fp32"
+        net: nn.Module | None = None
+        if precision == "bf16":
+            net = inference_copy(self.unet, torch.bfloat16)
+        if compile:
+            base = net if net is not None else self.unet
+            mode = "reduce-overhead" if self.device.type == "cuda" else None
+            net = torch.compile(base, mode=mode, dynamic=False)
+        self._fast_unet = net
+        self.precision = precision
+        return precision
+
+    @torch.inference_mode()
+    def sample(
+        self,
+        points: torch.Tensor,
+        state: torch.Tensor,
+        generator: torch.Generator | None = None,
+        return_window: bool = False,
+    ) -> torch.Tensor:
+        """DDIM from seeded noise. points (B, T_obs, N, 3), state (B, T_obs, S) ->
+        executed steps (B, T_act, A) in raw units (or the whole (B, H, A) window)."""
+        _, scheduler = self._schedulers()
+        c = self.config
+        was_training = self.training
+        self.eval()
+        cond = self.condition(points, state)
+        net = self._fast_unet if self._fast_unet is not None else self.unet
+        dtype = torch.bfloat16 if self.precision == "bf16" else torch.float32
+        b = cond.shape[0]
+        gen = generator if generator is not None else self._generator
+        x = torch.randn((b, c.horizon, c.action_dim), generator=gen, dtype=torch.float32)
+        x = x.to(self.device)
+        scheduler.set_timesteps(c.num_inference_steps)
+        cond_n = cond.to(dtype)
+        for k in scheduler.timesteps:
+            out = net(x.to(dtype), k.to(self.device), cond_n).float()
+            x = scheduler.step(out, k, x, eta=0.0).prev_sample
+        x = self.action_normalizer.unnormalize(x)
+        self.train(was_training)
+        if return_window:
+            return x
+        return x[:, c.action_start : c.action_start + c.n_action_steps]
+
+    # ---------------------------------------------------------------- save / load
+    def num_parameters(self, module: nn.Module | None = None) -> int:
+        return sum(p.numel() for p in (module or self).parameters())
+
+    def save_pretrained(self, directory: str | os.PathLike, extra: dict | None = None) -> Path:
+        """config.json + model.safetensors (weights and normaliser statistics), atomically."""
+        from safetensors.torch import save_file
+
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        tensors = {k: v.detach().cpu().contiguous() for k, v in self.state_dict().items()}
+        atomic_write(directory / "model.safetensors", lambda p: save_file(tensors, str(p)))
+        meta = {
+            "format": FORMAT,
+            "planner": self.config.to_dict(),
+            "encoder_class": type(self.encoder).__name__,
+            "encoder_parameters": self.num_parameters(self.encoder),
+            "unet_parameters": self.num_parameters(self.unet),
+            **(extra or {}),
+        }
+        atomic_write_json(directory / "config.json", meta)
+        return directory
+
+    @classmethod
+    def from_pretrained(
+        cls,
+        directory: str | os.PathLike,
+        device: str | torch.device = "cpu",
+        expect: Mapping[str, Any] | None = None,
+        seed: int = 0,
+    ) -> DP3Planner:
+        """Load a saved policy. ``expect`` names config fields that must match (e.g.
+        ``{"encoder": "pointnet"}``); any mismatch between the saved config, the tensors and
+        what this code builds raises CheckpointMismatch naming it."""
+        from safetensors.torch import load_file
+
+        directory = Path(directory)
+        cfg_path, weights_path = directory / "config.json", directory / "model.safetensors"
+        for p in (cfg_path, weights_path):
+            if not p.exists():
+                raise CheckpointMismatch(f"{p} is missing: not a saved policy directory")
+        meta = json.loads(cfg_path.read_text())
+        if meta.get("format") != FORMAT:
+            raise CheckpointMismatch(
+                f"{cfg_path}: format {meta.get('format')!r}, this code reads {FORMAT!r}"
+            )
+        try:
+            config = PlannerConfig.from_dict(meta["planner"])
+        except (PolicyConfigError, TypeError) as e:
+            raise CheckpointMismatch(f"{cfg_path}: config does not match this code: {e}") from e
+        for key, want in (expect or {}).items():
+            have = getattr(config, key, None)
+            if isinstance(want, list | tuple):
+                want, have = tuple(want), tuple(have) if have is not None else None
+            if have != want:
+                raise CheckpointMismatch(
+                    f"{directory}: saved config has {key}={have!r}, expected {want!r}"
+                )
+        model = cls(config, device="cpu", seed=seed)
+        if meta.get("encoder_class") not in (None, type(model.encoder).__name__):
+            raise CheckpointMismatch(
+                f"{directory}: saved with encoder class {meta['encoder_class']}, "
+                f"{config.encoder!r} builds {type(model.encoder).__name__}"
+            )
+        tensors = load_file(str(weights_path))
+        own = model.state_dict()
+        missing = sorted(set(own) - set(tensors))
+        unexpected = sorted(set(tensors) - set(own))
+        shapes = [
+            f"{k}: saved {tuple(tensors[k].shape)}, built {tuple(own[k].shape)}"
+            for k in sorted(set(own) & set(tensors))
+            if tensors[k].shape != own[k].shape
+        ]
+        if missing or unexpected or shapes:
+            parts = []
+            if missing:
+                parts.append(f"missing tensors {missing[:5]}{'...' if len(missing) > 5 else ''}")
+            if unexpected:
+                more = "..." if len(unexpected) > 5 else ""
+                parts.append(f"unexpected tensors {unexpected[:5]}{more}")
+            if shapes:
+                parts.append(f"shape mismatches {shapes[:5]}")
+            raise CheckpointMismatch(
+                f"{weights_path} does not match the model built from its config "
+                f"(encoder {config.encoder!r}): " + "; ".join(parts)
+            )
+        model.load_state_dict(tensors)
+        model.to(device)
+        model.device = torch.device(device)
+        model.eval()
+        return model

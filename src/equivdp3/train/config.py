@@ -1,0 +1,106 @@
+"""The typed training configuration, with the paper and cpu presets.
+
+``paper``: AdamW lr 1e-4, betas (0.95, 0.999), weight decay 1e-6, cosine schedule with 500
+warm-up steps, EMA warming up to 0.9999 with power 0.75, batch 128, 100 epochs (DP3's
+settings). ``cpu``: the same optimiser on the small planner with batch 64 and a shorter
+warm-up. The planner config (``policy``) is nested; any field of either can be overridden.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+from equivdp3.policy.config import PlannerConfig
+from equivdp3.policy.config import preset as planner_preset
+from equivdp3.train.exceptions import TrainConfigError
+
+
+@dataclass
+class TrainConfig:
+    dataset: str
+    out: str
+    encoder: str = "equivdp3"
+    n_demo: int | None = None  # None: every training episode
+    preset: str = "cpu"
+    epochs: int = 100
+    seed: int = 42
+    split_seed: int = 42
+    val_fraction: float = 0.1
+    batch_size: int = 64
+    lr: float = 1e-4
+    betas: tuple[float, float] = (0.95, 0.999)
+    weight_decay: float = 1e-6
+    warmup_steps: int = 500
+    ema_power: float = 0.75
+    ema_max_decay: float = 0.9999
+    checkpoint_every: int = 10  # epochs
+    max_steps: int | None = None  # optional cap on gradient steps (schedule follows it)
+    max_val_windows: int = 512  # validation windows evaluated per epoch (fixed subset)
+    device: str = "auto"
+    deterministic: bool = False  # torch.use_deterministic_algorithms during the run
+    policy: PlannerConfig = field(default_factory=PlannerConfig)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.policy, dict):
+            self.policy = PlannerConfig.from_dict(self.policy)
+        self.betas = tuple(float(b) for b in self.betas)
+        checks = {
+            "epochs": self.epochs >= 1,
+            "batch_size": self.batch_size >= 1,
+            "lr": self.lr > 0,
+            "warmup_steps": self.warmup_steps >= 0,
+            "checkpoint_every": self.checkpoint_every >= 1,
+            "max_val_windows": self.max_val_windows >= 0,
+            "weight_decay": self.weight_decay >= 0,
+            "betas": len(self.betas) == 2 and all(0 <= b < 1 for b in self.betas),
+            "ema_max_decay": 0 <= self.ema_max_decay < 1,
+            "val_fraction": 0 <= self.val_fraction < 1,
+            "n_demo": self.n_demo is None or self.n_demo >= 1,
+            "max_steps": self.max_steps is None or self.max_steps >= 1,
+        }
+        for name, ok in checks.items():
+            if not ok:
+                raise TrainConfigError(f"invalid {name}: {getattr(self, name)!r}")
+        if self.policy.encoder != self.encoder:
+            self.policy = self.policy.replace(encoder=self.encoder)
+
+    def to_dict(self) -> dict[str, Any]:
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out["policy"] = self.policy.to_dict()
+        out["betas"] = list(self.betas)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise TrainConfigError(f"unknown train config fields {unknown}; known: {sorted(known)}")
+        return cls(**data)
+
+
+TRAIN_PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {"batch_size": 128, "warmup_steps": 500, "checkpoint_every": 10},
+    "cpu": {"batch_size": 64, "warmup_steps": 100, "checkpoint_every": 5},
+}
+
+
+def make_config(
+    dataset: str,
+    out: str,
+    *,
+    encoder: str = "equivdp3",
+    preset: str = "cpu",
+    policy_overrides: dict[str, Any] | None = None,
+    **overrides: Any,
+) -> TrainConfig:
+    """The named preset for both the planner and the optimiser, then the overrides."""
+    if preset not in TRAIN_PRESETS:
+        raise TrainConfigError(f"unknown preset {preset!r}; available: {sorted(TRAIN_PRESETS)}")
+    policy = planner_preset(preset, encoder=encoder, **(policy_overrides or {}))
+    fields = {**TRAIN_PRESETS[preset], **overrides}
+    return TrainConfig(
+        dataset=str(dataset), out=str(out), encoder=encoder, preset=preset, policy=policy, **fields
+    )

@@ -1,0 +1,13 @@
+"""Named errors for training runs."""
+
+
+class TrainConfigError(ValueError):
+    """A training config field with an invalid value (the message names the field)."""
+
+
+class RunExists(FileExistsError):
+    """The run directory already holds a run; pass --resume to continue it or --force."""
+
+
+class ResumeMismatch(ValueError):
+    """--resume with a config that differs from the one the run was started with."""

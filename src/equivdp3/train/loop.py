@@ -1,0 +1,304 @@
+"""Behaviour-cloning training of the DP3 planner: ``train(cfg) -> run directory``.
+
+Per step: AdamW on the x0-MSE diffusion loss, cosine LR schedule with linear warm-up, EMA
+update (decay 1 - (1 + k)^-0.75, capped at 0.9999). Per epoch: validation loss with the EMA
+weights on a fixed subset of held-out windows, one JSONL line, a checkpoint every few
+epochs. At the end: the EMA policy in ``<out>/policy`` and a loss-curve PNG.
+
+Determinism: weights are initialised after ``torch.manual_seed(seed)``; noise and diffusion
+steps come from a generator seeded by ``seed``; the data order of epoch e is a permutation
+from a generator seeded by (seed, e), so it needs no state to resume. Checkpoints restore
+everything else (see ``checkpoint.py``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from equivdp3.data import WindowDataset, make_split, validate
+from equivdp3.io import append_jsonl, atomic_write_json, atomic_write_text, read_jsonl
+from equivdp3.policy import DP3Planner
+from equivdp3.train.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
+from equivdp3.train.config import TrainConfig
+from equivdp3.train.exceptions import ResumeMismatch, RunExists
+from equivdp3.train.plot import plot_losses
+
+TRAIN_ARTEFACTS = (
+    "config.json",
+    "split.json",
+    "train_log.jsonl",
+    "loss_curve.png",
+    "checkpoints",
+    "policy",
+)
+RESUME_IGNORES = ("device",)
+
+
+def resolve_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+def _epoch_order(n: int, seed: int, epoch: int) -> torch.Tensor:
+    seq = np.random.SeedSequence([seed, epoch]).generate_state(2, np.uint32)
+    gen = torch.Generator().manual_seed(int(seq[0]) << 31 | int(seq[1]) >> 1)
+    return torch.randperm(n, generator=gen)
+
+
+@contextlib.contextmanager
+def _deterministic(enabled: bool):
+    before = torch.are_deterministic_algorithms_enabled()
+    if enabled:
+        torch.use_deterministic_algorithms(True)
+    try:
+        yield
+    finally:
+        torch.use_deterministic_algorithms(before)
+
+
+def _prepare_directory(out: Path, run_config: dict, resume: bool, force: bool) -> bool:
+    """Returns True when the run there is already finished (and --resume was given)."""
+    cfg_path = out / "config.json"
+    if not cfg_path.exists() and not (out / "checkpoints").exists():
+        return False
+    latest = latest_checkpoint(out / "checkpoints")
+    finished = bool(latest and latest.get("finished"))
+    if force:
+        for name in TRAIN_ARTEFACTS:
+            path = out / name
+            if path.is_dir():
+                shutil.rmtree(path)
+            elif path.exists():
+                path.unlink()
+        return False
+    state = "a finished" if finished else "an unfinished"
+    if not resume:
+        raise RunExists(
+            f"{out} holds {state} run; pass --resume to continue it, --force to start over, "
+            "or choose another --out"
+        )
+    if cfg_path.exists():
+        stored = json.loads(cfg_path.read_text())
+        diffs = _config_diff(stored.get("train", {}), run_config["train"])
+        if diffs:
+            raise ResumeMismatch(
+                f"{out} was started with another config; differing fields: " + "; ".join(diffs)
+            )
+    return finished
+
+
+def _config_diff(old: dict, new: dict, prefix: str = "") -> list[str]:
+    diffs = []
+    for key in sorted(set(old) | set(new)):
+        if not prefix and key in RESUME_IGNORES:
+            continue
+        a, b = old.get(key, "<absent>"), new.get(key, "<absent>")
+        if isinstance(a, dict) and isinstance(b, dict):
+            diffs += _config_diff(a, b, f"{prefix}{key}.")
+        elif a != b:
+            diffs.append(f"{prefix}{key}: run has {a!r}, given {b!r}")
+    return diffs
+
+
+@torch.no_grad()
+def _validation_loss(model, data: WindowDataset | None, ids, batch_size, seed, device):
+    if data is None or len(ids) == 0:
+        return None
+    gen = torch.Generator(device=device).manual_seed(seed + 1)
+    model.eval()
+    total, count = 0.0, 0
+    for i in range(0, len(ids), batch_size):
+        chunk = ids[i : i + batch_size]
+        loss = model.compute_loss(data.batch(chunk, device), generator=gen)
+        total += float(loss) * len(chunk)
+        count += len(chunk)
+    model.train()
+    return total / count
+
+
+def train(
+    cfg: TrainConfig,
+    *,
+    resume: bool = False,
+    force: bool = False,
+    progress: bool = True,
+    stop_after_epochs: int | None = None,
+) -> Path:
+    """Train (or resume) the run in ``cfg.out``; returns the run directory. The dataset is
+    validated first (structure; values of the loaded episodes), so a bad store fails before
+    any training. ``stop_after_epochs`` ends the call early with a checkpoint, leaving an
+    unfinished run that ``resume=True`` continues (used to test exact resume)."""
+    from diffusers.optimization import get_cosine_schedule_with_warmup
+    from diffusers.training_utils import EMAModel
+    from tqdm.auto import tqdm
+
+    out = Path(cfg.out)
+    device = resolve_device(cfg.device)
+    ds = validate(cfg.dataset, check_values=False)
+    split = make_split(ds.n_episodes, cfg.n_demo, cfg.val_fraction, cfg.split_seed)
+    policy_cfg = cfg.policy.replace(
+        state_dim=ds.state_dim, action_dim=ds.action_dim, num_points=ds.num_points
+    )
+    train_cfg = TrainConfig.from_dict({**cfg.to_dict(), "policy": policy_cfg.to_dict()})
+
+    torch.manual_seed(cfg.seed)
+    model = DP3Planner(policy_cfg, device=device, seed=cfg.seed)
+    run_config = {
+        "task": ds.task,
+        "encoder": cfg.encoder,
+        "n_demo": split.n_demo,
+        "seed": cfg.seed,
+        "preset": cfg.preset,
+        "encoder_parameters": model.num_parameters(model.encoder),
+        "unet_parameters": model.num_parameters(model.unet),
+        "dataset": {
+            "path": str(cfg.dataset),
+            "n_episodes": ds.n_episodes,
+            "num_points": ds.num_points,
+            "state_dim": ds.state_dim,
+            "action_dim": ds.action_dim,
+            "condition": ds.attrs.get("condition"),
+        },
+        "policy": policy_cfg.to_dict(),
+        "train": train_cfg.to_dict(),
+    }
+    if _prepare_directory(out, run_config, resume, force):
+        return out
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(out / "config.json", run_config)
+    atomic_write_json(out / "split.json", split.to_dict())
+
+    arrays, ends = ds.load(split.budget)
+    train_data = WindowDataset(
+        arrays, ends, policy_cfg.horizon, policy_cfg.n_obs_steps, policy_cfg.n_action_steps
+    )
+    val_data, val_ids = None, np.zeros(0, dtype=np.int64)
+    if split.val:
+        val_arrays, val_ends = ds.load(split.val)
+        val_data = WindowDataset(
+            val_arrays,
+            val_ends,
+            policy_cfg.horizon,
+            policy_cfg.n_obs_steps,
+            policy_cfg.n_action_steps,
+        )
+        rng = np.random.default_rng(cfg.seed)
+        n_val = min(len(val_data), cfg.max_val_windows)
+        val_ids = np.sort(rng.choice(len(val_data), size=n_val, replace=False))
+    model.fit_normalizers(arrays["action"], arrays["state"], arrays["point_cloud"])
+
+    steps_per_epoch = math.ceil(len(train_data) / cfg.batch_size)
+    total_steps = cfg.epochs * steps_per_epoch
+    if cfg.max_steps is not None:
+        total_steps = min(total_steps, cfg.max_steps)
+    optimizer = torch.optim.AdamW(
+        model.parameters(), lr=cfg.lr, betas=cfg.betas, weight_decay=cfg.weight_decay
+    )
+    lr_scheduler = get_cosine_schedule_with_warmup(
+        optimizer, min(cfg.warmup_steps, total_steps), total_steps
+    )
+    ema = EMAModel(
+        model.parameters(),
+        decay=cfg.ema_max_decay,
+        use_ema_warmup=True,
+        power=cfg.ema_power,
+        inv_gamma=1.0,
+        min_decay=0.0,
+    )
+    generator = torch.Generator(device=device).manual_seed(cfg.seed)
+    ckpt_dir = out / "checkpoints"
+    log_path = out / "train_log.jsonl"
+    start_epoch, step = 0, 0
+    if resume and latest_checkpoint(ckpt_dir) is not None:
+        meta = load_checkpoint(
+            ckpt_dir,
+            model=model,
+            optimizer=optimizer,
+            lr_scheduler=lr_scheduler,
+            ema=ema,
+            generator=generator,
+        )
+        start_epoch, step = int(meta["epoch"]), int(meta["step"])
+    # drop log lines of epochs after the checkpoint (a crash after logging, before saving)
+    log = (
+        [r for r in read_jsonl(log_path) if r["epoch"] <= start_epoch] if log_path.exists() else []
+    )
+    atomic_write_text(log_path, "".join(json.dumps(r, sort_keys=True) + "\n" for r in log))
+
+    title = f"{ds.task} / {cfg.encoder} / n={split.n_demo} / seed {cfg.seed}"
+    model.train()
+    epochs_run = 0
+    with _deterministic(cfg.deterministic):
+        for epoch in range(start_epoch, cfg.epochs):
+            if step >= total_steps:
+                break
+            t0 = time.perf_counter()
+            order = _epoch_order(len(train_data), cfg.seed, epoch)
+            batches = range(steps_per_epoch)
+            bar = tqdm(batches, desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=not progress)
+            losses, samples = [], 0
+            for b in bar:
+                ids = order[b * cfg.batch_size : (b + 1) * cfg.batch_size]
+                loss = model.compute_loss(train_data.batch(ids, device), generator=generator)
+                optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                optimizer.step()
+                lr_scheduler.step()
+                ema.step(model.parameters())
+                step += 1
+                samples += len(ids)
+                losses.append(loss.detach().item())
+                bar.set_postfix(loss=f"{losses[-1]:.4f}")
+                if step >= total_steps:
+                    break
+            bar.close()
+            train_time = time.perf_counter() - t0
+            ema.store(model.parameters())
+            ema.copy_to(model.parameters())
+            val_loss = _validation_loss(model, val_data, val_ids, cfg.batch_size, cfg.seed, device)
+            ema.restore(model.parameters())
+            record = {
+                "epoch": epoch + 1,
+                "step": step,
+                "train_loss": float(np.mean(losses)),
+                "val_loss": val_loss,
+                "lr": float(lr_scheduler.get_last_lr()[0]),
+                "ema_decay": float(ema.cur_decay_value or 0.0),
+                "time_s": train_time,
+                "samples_per_s": samples / train_time if train_time > 0 else None,
+            }
+            append_jsonl(log_path, record)
+            log.append(record)
+            epochs_run += 1
+            done = epoch + 1 == cfg.epochs or step >= total_steps
+            stopping = stop_after_epochs is not None and epochs_run >= stop_after_epochs
+            if done:
+                ema.store(model.parameters())
+                ema.copy_to(model.parameters())
+                model.save_pretrained(out / "policy", extra={"task": ds.task, "epoch": epoch + 1})
+                ema.restore(model.parameters())
+            if done or stopping or (epoch + 1) % cfg.checkpoint_every == 0:
+                save_checkpoint(
+                    ckpt_dir,
+                    epoch=epoch + 1,
+                    step=step,
+                    model=model,
+                    optimizer=optimizer,
+                    lr_scheduler=lr_scheduler,
+                    ema=ema,
+                    generator=generator,
+                    extra={"finished": done},
+                )
+                plot_losses(log, out / "loss_curve.png", title)
+            if done or stopping:
+                break
+    return out

@@ -1,0 +1,70 @@
+"""A synthetic DP3-layout dataset whose correct chunk depends on an SIM(3)-invariant
+property of the cloud: which of two shapes (a sphere or a rod) is present, each randomly
+rotated, translated and scaled per episode. The proprioception is noise that reveals
+nothing about the shape."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from equivdp3.data import DatasetWriter
+
+ATTRS = {
+    "task": "synthetic_shapes",
+    "condition": "id",
+    "generator": "tests/train/synthetic.py",
+    "seeds": {"base": 0},
+    "units": {"length": "arbitrary"},
+    "frames": {"point_cloud": "world"},
+}
+
+
+def random_rotation(rng) -> np.ndarray:
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    q = q * np.sign(np.diag(r))
+    if np.linalg.det(q) < 0:
+        q[:, 0] *= -1
+    return q
+
+
+def shape_cloud(rng, kind: int, n: int) -> np.ndarray:
+    """kind 0: unit sphere surface; kind 1: rod (ellipsoid 1 : 0.15 : 0.15)."""
+    p = rng.normal(size=(n, 3))
+    p /= np.linalg.norm(p, axis=1, keepdims=True)
+    if kind == 1:
+        p *= np.array([1.0, 0.15, 0.15])
+    return p
+
+
+def action_pattern(kind: int, t: int, action_dim: int) -> np.ndarray:
+    """The correct command: +0.8 or -0.8 in every dimension, by shape, with a slow ramp."""
+    sign = 1.0 if kind == 1 else -1.0
+    ramp = np.linspace(0.0, 0.2, t)[:, None]
+    return np.broadcast_to(sign * 0.8 + ramp, (t, action_dim)).copy()
+
+
+def make_shapes_dataset(
+    path,
+    n_episodes: int = 20,
+    length: int = 12,
+    n_points: int = 64,
+    state_dim: int = 6,
+    action_dim: int = 4,
+    seed: int = 0,
+):
+    rng = np.random.default_rng(seed)
+    writer = DatasetWriter(path, attrs=ATTRS, chunk_frames=64)
+    for e in range(n_episodes):
+        kind = e % 2
+        base = shape_cloud(rng, kind, n_points)
+        rot, shift, scale = random_rotation(rng), rng.uniform(-2, 2, 3), rng.uniform(0.5, 2.0)
+        clouds = []
+        for _ in range(length):
+            jitter = 0.01 * rng.normal(size=base.shape)
+            clouds.append(scale * (base + jitter) @ rot.T + shift)
+        state = rng.normal(size=(length, state_dim))
+        action = action_pattern(kind, length, action_dim) + 0.02 * rng.normal(
+            size=(length, action_dim)
+        )
+        writer.add_episode(np.stack(clouds), state, action, {"seed": e, "shape": kind})
+    return path
