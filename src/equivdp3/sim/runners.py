@@ -132,7 +132,7 @@ def _padded(history: deque, n_obs: int) -> list[dict]:
     return [items[0]] * (n_obs - len(items)) + items
 
 
-def _needs_cloud(j: int, n_obs: int, n_act: int) -> bool:
+def needs_cloud(j: int, n_obs: int, n_act: int) -> bool:
     """Observation j feeds the planner call at the next multiple of A if it is among its last
     O observations."""
     return (n_act - j % n_act) % n_act < n_obs
@@ -213,8 +213,8 @@ def run_sync(env, policy, seed: int, max_steps: int | None = None, on_frame=None
         chunk, ms = _timed_plan(policy, _padded(history, n_obs), n_act)
         latencies.append(ms)
         for command in chunk:
-            ep.step(command, capture_cloud=_needs_cloud(ep.length + 1, n_obs, n_act))
-            if _needs_cloud(ep.length, n_obs, n_act):
+            ep.step(command, capture_cloud=needs_cloud(ep.length + 1, n_obs, n_act))
+            if needs_cloud(ep.length, n_obs, n_act):
                 history.append(_copy_obs(ep.obs))
             if ep.done:
                 break
