@@ -56,6 +56,7 @@ class EpisodeResult:
     runner: str
     warnings: list[str] = field(default_factory=list)
     frames: list[Any] | None = None
+    overruns: int = 0  # threaded: control periods that ran past their deadline (CPU too slow)
 
 
 @dataclass(frozen=True)
@@ -176,7 +177,9 @@ class _Episode:
         self._frame()
         self.done = bool(terminated or truncated) or self.length >= self.max_steps
 
-    def result(self, runner: str, latencies: list[float], stalls: int) -> EpisodeResult:
+    def result(
+        self, runner: str, latencies: list[float], stalls: int, overruns: int = 0
+    ) -> EpisodeResult:
         success = bool(self.info.get("success", False))
         reason = self.info.get("failure_reason")
         if not success and reason is None:
@@ -192,6 +195,7 @@ class _Episode:
             runner=runner,
             warnings=list(self.warnings),
             frames=self.frames,
+            overruns=overruns,
         )
 
 
@@ -275,7 +279,7 @@ def run_threaded(
     planner = _PlannerThread(policy, n_act, ring, lock)
     history: deque = deque([_copy_obs(ep.obs)], maxlen=n_obs)
     period = 1.0 / (config.control_hz * config.speedup)
-    stalls = 0
+    stalls = overruns = 0
     planner.start()
     try:
         planner.request(_padded(history, n_obs))
@@ -304,8 +308,10 @@ def run_threaded(
             delay = next_tick - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
-            else:
-                next_tick = time.perf_counter()  # behind: do not try to catch up in a burst
+            else:  # behind: do not catch up in a burst; let the planner thread take the GIL
+                overruns += 1
+                next_tick = time.perf_counter()
+                time.sleep(0)
     finally:
         planner.stop()
         planner.join(config.join_timeout_s)
@@ -318,7 +324,7 @@ def run_threaded(
         )
     with lock:
         latencies = list(planner.latencies)
-    return ep.result("threaded", latencies, stalls)
+    return ep.result("threaded", latencies, stalls, overruns)
 
 
 def _raise_planner_error(planner: _PlannerThread) -> None:
