@@ -1,1 +1,19 @@
-"""experts"""
+"""Scripted privileged experts: ``experts.make(task, env)`` returns a policy (reset,
+n_obs_steps, n_action_steps, predict_action_chunk, select_action) that reads
+``env.privileged()``."""
+
+from __future__ import annotations
+
+import importlib
+
+EXPERTS: dict[str, str] = {
+    "pick_place": "equivdp3.experts.pick_place:PickPlaceExpert",
+    "loco_manip": "equivdp3.experts.loco_manip:LocoManipExpert",
+}
+
+
+def make(task: str, env, **options):
+    if task not in EXPERTS:
+        raise KeyError(f"no expert for task {task!r}; experts exist for {sorted(EXPERTS)}")
+    module, attr = EXPERTS[task].split(":")
+    return getattr(importlib.import_module(module), attr)(env, **options)

@@ -7,7 +7,7 @@ and the waist locked, leaves the 14 arm joints. Each 50 Hz step solves one QP (p
     s.t.   q + v dt within joint limits,  |v| <= velocity limits
 
 with frame tasks on ``left/right_wrist_yaw_link`` (position cost 1.0, orientation 0.5) and a
-posture task (0.01) towards the default arm pose, then integrates q <- q + v dt. The IK state
+posture task (0.01) towards the episode's start pose, then integrates q <- q + v dt. The IK state
 is its own commanded q, started from the measured arm at reset, so holding a target holds q.
 
 Unreachable targets give the closest feasible pose (the QP trades the costs inside the
@@ -95,7 +95,6 @@ class ArmIK:
             lm_damping=c.lm_damping,
         )
         self._posture = pink.tasks.PostureTask(cost=c.posture_cost)
-        self._posture.set_target(self._to_pin(g1.DEFAULT_POSE[g1.ARMS]))
         self._limits = [
             pink.limits.ConfigurationLimit(self.model),
             pink.limits.VelocityLimit(self.model),
@@ -120,9 +119,14 @@ class ArmIK:
         """The IK's commanded arm joints (14,), in ``g1.ARM_JOINTS`` order."""
         return self._configuration.q[self._order].copy()
 
-    def reset(self, q_arm: np.ndarray) -> None:
-        """Start the IK state at the measured arm joints (clipped into the joint limits)."""
+    def reset(self, q_arm: np.ndarray, posture: np.ndarray | None = None) -> None:
+        """Start the IK state at the measured arm joints (clipped into the joint limits).
+
+        The posture task pulls towards ``posture`` (default: ``q_arm``, the episode's start
+        pose), so a held target holds the whole arm, not only the wrists.
+        """
         q = np.clip(self._to_pin(np.asarray(q_arm, float)), self._lower, self._upper)
+        self._posture.set_target(q if posture is None else self._to_pin(posture))
         self._configuration = self._pink.Configuration(self.model, self.data, q)
         self._left.set_target(self._configuration.get_transform_frame_to_world(g1.LEFT_WRIST_BODY))
         self._right.set_target(

@@ -63,6 +63,10 @@ class EnvConfig:
     base_vel_limits: tuple[float, float, float] = (1.0, 1.0, 1.0)  # |vx|, |vy|, |wz|
     base_height_range: tuple[float, float] = (0.5, 0.9)
     render_size: tuple[int, int] = (480, 640)  # (height, width)
+    # waist PD (kp, kd) override; None keeps the locomotion policy's gains (kp 40/28.5). A
+    # fixed-base manipulator needs a stiff waist: on the policy's gains the arms' reaction
+    # torques swing the torso by 0.5 rad, and the waist-compensated IK chases it.
+    waist_gains: tuple[float, float] | None = None
     camera_options: dict[str, Any] = field(default_factory=dict)  # CameraConfig overrides
 
     def __post_init__(self) -> None:
@@ -108,6 +112,10 @@ class G1Env:
         """Judge success, failure and subgoals after a control step."""
         raise NotImplementedError
 
+    def initial_pose(self) -> np.ndarray:
+        """The 29 joint angles (``g1.JOINTS`` order) an episode starts from."""
+        return g1.DEFAULT_POSE.copy()
+
     def task_privileged(self) -> dict[str, Any]:
         """Task-specific privileged state (object poses) for experts and MimicGen."""
         return {}
@@ -152,9 +160,10 @@ class G1Env:
         # no leg policy corrects their sag (waist pitch sags 0.3 rad on the PD gains alone)
         self._ff_d = self._arm_d if not config.fixed_base else self._dadr
         self._arm_act = self._act[g1.ARMS]
-        self._pd = JointPD(
-            g1.KP[g1.TORQUE_JOINTS], g1.KD[g1.TORQUE_JOINTS], g1.EFFORT_LIMITS[g1.TORQUE_JOINTS]
-        )
+        kp, kd = g1.KP[g1.TORQUE_JOINTS].copy(), g1.KD[g1.TORQUE_JOINTS].copy()
+        if config.waist_gains is not None:
+            kp[g1.WAIST], kd[g1.WAIST] = config.waist_gains
+        self._pd = JointPD(kp, kd, g1.EFFORT_LIMITS[g1.TORQUE_JOINTS])
         self._pelvis = m.body(g1.PELVIS_BODY).id
         self._torso = m.body(g1.TORSO_BODY).id
         self._lwrist = m.body(g1.LEFT_WRIST_BODY).id
@@ -166,6 +175,7 @@ class G1Env:
         if self._free_base:
             self._base_qadr = m.jnt_qposadr[m.joint(g1.PELVIS_FREEJOINT).id]
         self.ik = ArmIK()
+        self._initial_q = np.asarray(self.initial_pose(), dtype=np.float64)
         self._wrist_low = np.array(config.wrist_low)
         self._wrist_high = np.array(config.wrist_high)
         self._vel_lim = np.array(config.base_vel_limits)
@@ -189,8 +199,8 @@ class G1Env:
         mj.mj_resetData(m, d)
         if self._free_base:
             d.qpos[self._base_qadr : self._base_qadr + 7] = [0, 0, g1.STANDING_HEIGHT, 1, 0, 0, 0]
-        d.qpos[self._qadr] = g1.DEFAULT_POSE
-        d.ctrl[self._arm_act] = g1.DEFAULT_POSE[g1.ARMS]
+        d.qpos[self._qadr] = self._initial_q
+        d.ctrl[self._arm_act] = self._initial_q[g1.ARMS]
         self.episode_conditions = sample_conditions(
             self.condition, cond_rng, self.config.conditions
         )
@@ -202,7 +212,7 @@ class G1Env:
         }
         mj.mj_forward(m, d)
         self.ik.reset(d.qpos[self._arm_q])
-        self._q_target = g1.DEFAULT_POSE.copy()
+        self._q_target = self._initial_q.copy()
         if self.leg_controller is not None:
             self.leg_controller.reset(m, d)
         self._step = 0

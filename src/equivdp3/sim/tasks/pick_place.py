@@ -10,7 +10,10 @@ dropped (below the table top), timeout. Subgoals: ``pick`` (box more than 0.05 m
 start height), ``place`` (success).
 
 Geometry (world frame = pelvis frame at reset, the pelvis at z = 0.793) was chosen from IK
-reachability: with the wrists at x ~ 0.26 m the hands reach y in about [-0.36, 0.36].
+reachability with level wrists: at x about 0.2 m the hands reach y in [-0.39, 0.39] for
+z in [0.13, 0.25] above the pelvis. The box is tall (0.24 m) so the palms grasp it 0.13 m above the pelvis, the bin's
+walls are low (0.035 m) so the right palm, beside the box, clears them, and the box is lowered
+into the bin at the height it was picked from.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from equivdp3.robot import g1
 from equivdp3.sim import scene
 from equivdp3.sim import transforms as tf
 from equivdp3.sim.conditions import EpisodeConditions
@@ -30,22 +34,28 @@ from equivdp3.sim.exceptions import InvalidConfig
 class PickPlaceConfig:
     """Scene and randomisation ranges (metres, radians, kilograms)."""
 
-    env: EnvConfig = field(default_factory=lambda: EnvConfig(max_steps=500, fixed_base=True))
+    env: EnvConfig = field(
+        default_factory=lambda: EnvConfig(max_steps=500, fixed_base=True, waist_gains=(400.0, 15.0))
+    )
     table_height: float = 0.80
-    table_center_xy: tuple[float, float] = (0.53, 0.0)  # front edge at x 0.23, clear of the hands
+    table_center_xy: tuple[float, float] = (0.45, 0.0)  # front edge at x 0.15
     table_size_xy: tuple[float, float] = (0.6, 1.2)
-    box_size: tuple[float, float, float] = (0.16, 0.20, 0.16)  # y is the squeezed side
+    box_size: tuple[float, float, float] = (0.16, 0.20, 0.24)  # y is the squeezed side
     box_mass: tuple[float, float] = (0.3, 0.5)
-    box_x: tuple[float, float] = (0.32, 0.36)
-    box_y: tuple[float, float] = (0.15, 0.19)
+    box_x: tuple[float, float] = (0.265, 0.29)
+    box_y: tuple[float, float] = (0.14, 0.17)
     box_yaw: tuple[float, float] = (-0.26, 0.26)  # training range (about +-15 deg)
     box_yaw_ood: tuple[float, float] = (0.30, 0.50)  # |yaw| beyond training (17-29 deg)
-    bin_xy: tuple[float, float] = (0.335, -0.15)
-    bin_inner_xy: tuple[float, float] = (0.26, 0.30)
-    bin_wall_height: float = 0.05
+    bin_xy: tuple[float, float] = (0.28, -0.18)  # back wall just on the table
+    bin_inner_xy: tuple[float, float] = (0.22, 0.30)
+    bin_wall_height: float = 0.035
+    bin_wall_thickness: float = 0.015
     success_force: float = 0.5  # N
     success_speed: float = 0.1  # m/s
     pick_height: float = 0.05  # m above the start height
+    # the episode starts with both wrists level at this pelvis-frame point (left; right
+    # mirrored), above the table: the default pose's hands would sit in the table's edge
+    ready_left_wrist: tuple[float, float, float] = (0.08, 0.28, 0.30)  # above the box top
 
     def __post_init__(self) -> None:
         for name in ("box_mass", "box_x", "box_y", "box_yaw", "box_yaw_ood"):
@@ -82,6 +92,17 @@ class PickPlaceEnv(G1Env):
         self._inertia0 = m.body_inertia[self._box].copy()
         self._force = np.zeros(6)
 
+    def initial_pose(self) -> np.ndarray:
+        """The default pose with the arms at the ready wrist targets (100 IK iterations)."""
+        left = tf.make_T(self.task_config.ready_left_wrist, np.eye(3))
+        right = tf.make_T(np.multiply(self.task_config.ready_left_wrist, (1, -1, 1)), np.eye(3))
+        self.ik.reset(g1.DEFAULT_POSE[g1.ARMS])
+        for _ in range(100):
+            q_arm = self.ik.solve(left, right)
+        q = g1.DEFAULT_POSE.copy()
+        q[g1.ARMS] = q_arm
+        return q
+
     def build_scene(self, spec) -> None:
         c = self.task_config
         scene.add_table(
@@ -90,10 +111,11 @@ class PickPlaceEnv(G1Env):
         scene.add_box(spec, size=c.box_size, mass=float(np.mean(c.box_mass)), contact=c.env.contact)
         scene.add_bin(
             spec,
-            pos=(*c.bin_xy, c.table_height + 0.02),
+            pos=(*c.bin_xy, c.table_height + c.bin_wall_thickness),
             yaw=0.0,
             inner_size_xy=c.bin_inner_xy,
             wall_height=c.bin_wall_height,
+            wall=c.bin_wall_thickness,
         )
         scene.add_overview_camera(spec, pos=(1.45, -0.95, 1.55), target=(0.3, 0.0, 0.85))
 
@@ -166,8 +188,13 @@ class PickPlaceEnv(G1Env):
 
     def task_privileged(self) -> dict:
         d = self.data
+        world_R_box = d.xmat[self._box].reshape(3, 3)
+        # gravity-aligned box frame; the box is symmetric under a half turn, so its heading
+        # is wrapped to (-pi/2, pi/2]: the squeezed (y) faces stay the robot's left/right
+        yaw = (tf.yaw_of(world_R_box) + np.pi / 2) % np.pi - np.pi / 2
         return {
-            "world_T_box": tf.make_T(d.xpos[self._box], d.xmat[self._box].reshape(3, 3)),
+            "world_T_box": tf.make_T(d.xpos[self._box], world_R_box),
+            "world_T_box_upright": tf.make_T(d.xpos[self._box], tf.rot_z(yaw)),
             "world_T_bin": tf.make_T(d.xpos[self._bin], d.xmat[self._bin].reshape(3, 3)),
             "box_velocity": d.qvel[self._box_dadr : self._box_dadr + 6].copy(),
             "box_size": np.array(self.task_config.box_size),
