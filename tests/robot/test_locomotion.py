@@ -123,3 +123,38 @@ def test_stands_walks_turns_and_sidesteps(policy):
 
     disp, dyaw, fell = _run(model, data, ctl, (0, 0, 0), 1.0)
     assert not fell
+
+
+def test_env_protocol_returns_leg_and_waist_targets(policy):
+    model = _model()
+    data = mujoco.MjData(model)
+    ctl = LocomotionController(LocomotionConfig(torso_limits=(0.2, 0.3, 0.5)), policy=policy)
+    ctl.init_posture(model, data)
+    ctl.reset(model, data)
+    command = np.zeros(23)
+    command[16:19] = (0.3, 0.0, 2.0)  # wz beyond the policy's range
+    command[19] = 0.7
+    command[20:23] = (0.0, 0.1, 0.0)  # torso pitch
+    targets = ctl.compute(model, data, command)
+    assert targets.shape == (15,)
+    assert ctl.clipped == ["wz"] and ctl.command.base_vel[2] == 1.0
+    assert ctl.base_height == pytest.approx(0.7)  # recorded, not acted on
+    pitch = ctl.meta.dof_names.index("waist_pitch_joint")
+    raw = ctl.q_default[pitch] + ctl.config.action_scale * ctl.last_action[pitch]
+    assert targets[pitch] == pytest.approx(raw + 0.1)
+    command[20:23] = (0.0, 0.9, 0.0)
+    ctl.compute(model, data, command)
+    assert ctl.command.torso_rpy[1] == pytest.approx(0.3) and "torso_pitch" in ctl.clipped
+
+
+def test_fall_detected_when_tilted(policy):
+    model = _model()
+    data = mujoco.MjData(model)
+    ctl = LocomotionController(LocomotionConfig(), policy=policy)
+    ctl.init_posture(model, data)
+    assert not ctl.fallen(data)
+    data.qpos[3:7] = [np.cos(0.55), np.sin(0.55), 0.0, 0.0]  # 63 deg roll
+    assert ctl.fallen(data)
+    ctl.init_posture(model, data)
+    data.qpos[2] = 0.45
+    assert ctl.fallen(data)

@@ -1,0 +1,102 @@
+"""Task 1 expert: object-centric navigation goals, and one full closed-loop episode."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from equivdp3.experts.exceptions import ExpertError
+from equivdp3.experts.loco_manip import (
+    LocoManipExpert,
+    LocoManipExpertConfig,
+    Navigate,
+    planar_of,
+    planar_T,
+)
+from equivdp3.spec import Command
+
+
+class _FakeEnv:
+    task = "loco_manip"
+
+    def __init__(self, priv):
+        self.priv = priv
+
+    def privileged(self):
+        return self.priv
+
+
+def _priv(world_T_box, world_T_pelvis=None):
+    return {
+        "step": 0,
+        "world_T_pelvis": planar_T(0.0, 0.18, 0.0) if world_T_pelvis is None else world_T_pelvis,
+        "world_T_box_upright": world_T_box,
+        "world_T_bin": planar_T(-0.25, -1.63, np.pi),
+        "box_size": np.array([0.2, 0.25, 0.2]),
+    }
+
+
+def test_navigation_goals_retarget_with_their_frame():
+    box = planar_T(0.58, 0.18, 0.1)
+    expert = LocoManipExpert(_FakeEnv(_priv(box)))
+    approach = Navigate("approach", "approach", "box_upright", planar_T(-0.45, 0.0, 0.0))
+    goal = expert.goal_pose(approach, _priv(box))
+    np.testing.assert_allclose(goal, planar_of(box @ planar_T(-0.45, 0, 0)), atol=1e-12)
+    # re-targeting: moving the box by T moves the stance by the same T
+    T = planar_T(0.1, -0.3, 0.4)
+    moved = expert.goal_pose(approach, _priv(T @ box))
+    np.testing.assert_allclose(moved, planar_of(T @ box @ planar_T(-0.45, 0, 0)), atol=1e-12)
+
+
+def test_carry_stance_puts_the_held_box_on_its_goal():
+    world_T_pelvis = planar_T(0.1, 0.2, -1.0)
+    pelvis_T_box = planar_T(0.33, 0.02, 0.05)
+    priv = _priv(world_T_pelvis @ pelvis_T_box, world_T_pelvis)
+    expert = LocoManipExpert(_FakeEnv(priv))
+    carry = Navigate("carry", "carry", "bin", planar_T(0, 0, np.pi / 2), moved="box")
+    expert._begin_navigation(carry, priv)
+    goal = planar_T(*expert.goal_pose(carry, priv))
+    box_at_goal = goal @ pelvis_T_box
+    np.testing.assert_allclose(
+        planar_of(box_at_goal), planar_of(priv["world_T_bin"] @ carry.frame_T_goal), atol=1e-9
+    )
+
+
+def test_bad_configs_and_env_are_named():
+    with pytest.raises(ExpertError):
+        LocoManipExpertConfig(stance_grasp=0.5, stance_far=0.45)
+    with pytest.raises(ExpertError):
+        LocoManipExpertConfig(tolerance=(0.1, 0.05), settled=(0.06, 0.08))
+    with pytest.raises(ExpertError):
+        Navigate("x", "approach", "bin", planar_T(0, 0, 0), moved="hands")
+    env = _FakeEnv({})
+    env.task = "pick_place"
+    with pytest.raises(ExpertError):
+        LocoManipExpert(env)
+
+
+@pytest.mark.slow
+def test_expert_completes_an_episode():
+    pytest.importorskip("mujoco")
+    import equivdp3.sim as sim
+    from equivdp3 import experts
+
+    env = sim.make("loco_manip", condition="id")
+    expert = experts.make("loco_manip", env)
+    obs, info = env.reset(seed=0, capture_cloud=False)
+    expert.reset()
+    for _ in range(env.max_steps):
+        command = expert.select_action(obs)
+        assert np.all(command[Command.HANDS] == 0.0)  # hands open, as the paper's Task 1
+        obs, _, terminated, truncated, info = env.step(command, capture_cloud=False)
+        if terminated or truncated:
+            break
+    env.close()
+    assert info["success"], info
+    sg = info["subgoals"]
+    assert sg["sg1"] < sg["sg2"] < sg["sg3"] <= sg["sg4"] == info["step"]
+    names = [name for name, *_ in expert.segment_log]
+    assert names[:6] == ["ready", "approach", "engage", "pregrasp", "squeeze", "lift"]
+    assert names[6:8] == ["back_off", "carry"]
+    ends = expert.subtask_ends
+    assert ends["approach"] < ends["grasp"] < ends["carry"] < ends["place"]

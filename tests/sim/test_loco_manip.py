@@ -1,0 +1,134 @@
+"""Task 1 env: seeded scene, walking under the command, cloud in the pelvis frame, judging."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+pytest.importorskip("pink")
+
+import equivdp3.sim as sim  # noqa: E402
+from equivdp3.sim import transforms as tf  # noqa: E402
+from equivdp3.sim.exceptions import InvalidConfig  # noqa: E402
+from equivdp3.spec import Command, State  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = sim.make("loco_manip", condition="id")
+    yield e
+    e.close()
+
+
+def _box_qpos(env):
+    a = env._box_qadr
+    return env.data.qpos[a : a + 7]
+
+
+def _settle_box(env, pos, quat=(1.0, 0.0, 0.0, 0.0)):
+    """Teleport the box at rest (a test set-up, not something a policy can do)."""
+    _box_qpos(env)[:] = [*pos, *quat]
+    env.data.qvel[env._box_dadr : env._box_dadr + 6] = 0.0
+    env._mj.mj_forward(env.model, env.data)
+
+
+def test_reset_is_seeded_and_in_range(env):
+    c = env.task_config
+    _, info = env.reset(seed=3, capture_cloud=False)
+    start = env.episode_meta["box_start"]
+    env.reset(seed=3, capture_cloud=False)
+    assert env.episode_meta["box_start"] == start
+    env.reset(seed=4, capture_cloud=False)
+    assert env.episode_meta["box_start"] != start
+    x, y, z, yaw = start
+    assert c.box_x[0] <= x <= c.box_x[1] and c.box_y[0] <= y <= c.box_y[1]
+    assert c.box_yaw[0] <= yaw <= c.box_yaw[1]
+    assert z == pytest.approx(c.shelf_height + c.box_size[2] / 2)
+    assert info["subgoals"] == {"sg1": None, "sg2": None, "sg3": None, "sg4": None}
+    assert env.max_steps == 1800
+
+
+def test_ood_widens_box_yaw():
+    e = sim.make("loco_manip", condition="ood")
+    c = e.task_config
+    yaws = []
+    for seed in range(4):
+        e.reset(seed=seed, capture_cloud=False)
+        yaws.append(abs(e.episode_meta["box_start"][3]))
+    assert all(c.box_yaw_ood[0] <= y <= c.box_yaw_ood[1] for y in yaws)
+    assert min(yaws) > c.box_yaw[1]
+
+
+def test_stands_under_hold_then_walks_and_the_cloud_stays_egocentric(env):
+    obs, _ = env.reset(seed=0, capture_cloud=True)
+    assert obs["point_cloud"].shape == (1024, 3) and obs["state"].shape == (28,)
+    base0 = obs["state"][State.BASE_POS].copy()
+    box0 = _box_qpos(env)[:3].copy()
+    hold = env.hold_command()
+    for _ in range(150):  # 3 s
+        obs, _, terminated, truncated, info = env.step(hold, capture_cloud=False)
+        assert not terminated and not truncated
+    base = obs["state"][State.BASE_POS]
+    assert np.linalg.norm(base[:2] - base0[:2]) < 0.05 and base[2] > 0.7
+    np.testing.assert_allclose(_box_qpos(env)[:3], box0, atol=1e-3)
+    assert info["subgoals"]["sg1"] is None  # the hands start beyond 0.45 m of the box
+
+    walk = hold.copy()
+    walk[Command.BASE_VEL] = (0.0, 0.0, 0.6)  # turn in place, away from the shelf
+    yaw0 = tf.yaw_of(tf.quat_to_mat(obs["state"][State.BASE_QUAT]))
+    for _ in range(100):
+        obs, _, terminated, _, info = env.step(walk, capture_cloud=False)
+        assert not terminated, info
+    yaw = tf.yaw_of(tf.quat_to_mat(obs["state"][State.BASE_QUAT]))
+    assert 0.6 < yaw - yaw0 < 1.4  # 1.2 rad commanded; the policy tracks about 90 %
+    obs, *_ = env.step(hold, capture_cloud=True)
+    world_T_pelvis = tf.pose_to_T(obs["state"][State.BASE_POS.start : State.BASE_QUAT.stop])
+    pelvis_T_world = tf.inv_T(world_T_pelvis)
+    box_pelvis = (pelvis_T_world @ np.append(_box_qpos(env)[:3], 1.0))[:3]
+    assert box_pelvis[1] < -0.2  # the box is now on the robot's right, in the pelvis frame
+    assert np.all(np.isfinite(obs["point_cloud"]))
+
+
+def test_subgoals_success_and_failures(env):
+    c = env.task_config
+    env.reset(seed=1, capture_cloud=False)
+    hold = env.hold_command()
+    start = _box_qpos(env)[:3].copy()
+
+    # lifted in place (sg2), then moved over the bin and set down inside it (sg3, sg4)
+    _settle_box(env, start + [0.0, 0.0, 0.10])
+    _, _, terminated, _, info = env.step(hold, capture_cloud=False)
+    assert info["subgoals"]["sg2"] == 1 and info["subgoals"]["sg3"] is None
+    bin_xy = np.array(c.bin_xy)
+    _settle_box(env, [*bin_xy, 0.02 + c.box_size[2] / 2 + 0.002])
+    for _ in range(30):
+        _, _, terminated, _, info = env.step(hold, capture_cloud=False)
+        if terminated:
+            break
+    assert info["success"] and info["failure_reason"] is None
+    assert info["subgoals"]["sg3"] is not None and info["subgoals"]["sg4"] == info["step"]
+
+    # dropped on the floor outside the bin
+    env.reset(seed=1, capture_cloud=False)
+    _settle_box(env, [1.2, 0.6, c.box_size[2] / 2])
+    _, _, terminated, _, info = env.step(env.hold_command(), capture_cloud=False)
+    assert terminated and info["failure_reason"] == "box_dropped"
+    assert info["subgoals"]["sg3"] is None  # never lifted: sg3 is gated on sg2
+
+    # knocked over
+    env.reset(seed=1, capture_cloud=False)
+    b = env._base_qadr
+    env.data.qpos[b + 3 : b + 7] = [np.cos(0.6), np.sin(0.6), 0.0, 0.0]  # 69 deg roll
+    env._mj.mj_forward(env.model, env.data)
+    _, _, terminated, _, info = env.step(env.hold_command(), capture_cloud=False)
+    assert terminated and info["failure_reason"] == "fell"
+
+
+def test_bad_options_are_named():
+    with pytest.raises(InvalidConfig):
+        sim.make("loco_manip", box_yaw=(0.3, 0.1))
+    with pytest.raises(InvalidConfig):
+        sim.make("loco_manip", no_such_option=1)
+    with pytest.raises(InvalidConfig):
+        sim.make("loco_manip", fixed_base=True)
