@@ -48,7 +48,10 @@ def run_sweep(
         return SweepResult(chains, [], sweep_status(chains, state))
     status = sweep_status(chains, state)
     training = {
-        j.task for c in chains for j in c.jobs if isinstance(j, TrainJob) and status.states[j.key] != "done"
+        j.task
+        for c in chains
+        for j in c.jobs
+        if isinstance(j, TrainJob) and status.states[j.key] != "done"
     }
     check_datasets(grid, data_root, training)
     atomic_write_json(state / "grid.json", grid.to_json())
