@@ -140,6 +140,9 @@ def sweep_cmd(
         str, typer.Option(help="slurm: submitit cluster (slurm, local or debug).")
     ] = "slurm",
     wait: Annotated[bool, typer.Option(help="slurm: wait for the array to finish.")] = False,
+    device: Annotated[
+        str | None, typer.Option(help="torch device for train and eval (default: the grid's).")
+    ] = None,
 ) -> None:
     """Run a grid (train cells, then their evaluations) on a launcher; idempotent."""
     from equivdp3.sweep.command import sweep_main
@@ -163,6 +166,7 @@ def sweep_cmd(
             wait=wait,
         ),
         echo=typer.echo,
+        device=device,
     )
     raise typer.Exit(code)
 

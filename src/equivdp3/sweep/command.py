@@ -3,6 +3,7 @@ status, or run. Returns the process exit code (0 all done or submitted, 1 failur
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -49,8 +50,11 @@ def sweep_main(
     data_root: str | None = None,
     options: dict[str, Any] | None = None,
     echo: Callable[[str], None] = print,
+    device: str | None = None,
 ) -> int:
     g = load_grid(grid)
+    if device is not None:
+        g = dataclasses.replace(g, device=device)
     out_p = Path(out).resolve()
     root = Path(data_root) if data_root else Path.cwd()
     lau = build_launcher(launcher, out_p, options or {})
