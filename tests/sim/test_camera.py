@@ -133,6 +133,32 @@ def test_crop_is_gravity_aligned_and_points_are_in_the_pelvis_frame():
     assert np.abs(points_gravity - cloud).max() > 0.02
 
 
+def test_culling_below_the_crop_changes_no_point():
+    model, data = _scene()
+    for first in (22, 29):  # hands forward, over the table
+        data.qpos[first] = -0.8
+        data.qpos[first + 3] = 0.3
+    tilt = Rotation.from_euler("xyz", [0.03, 0.08, -0.2])
+    x, y, z, w = tilt.as_quat()
+    data.qpos[3:7] = [w, x, y, z]
+    mujoco.mj_forward(model, data)
+    culled = EgocentricCamera(model)
+    plain = EgocentricCamera(model, CameraConfig(cull_below_crop=False))
+    groups = model.geom_group.copy()
+    a, _ = culled.capture(data, np.random.default_rng(0))
+    b, _ = plain.capture(data, np.random.default_rng(0))
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(model.geom_group, groups)  # restored after the cast
+    floor_z = data.xpos[model.body("pelvis").id][2] + culled.config.crop_min[2]
+    hidden = {model.geom(g).name for g in culled._geoms_below(data, floor_z)}
+    assert {"floor", "left_shin", "right_thigh"} <= hidden
+    box = model.body("box").geomadr[0]
+    table = model.body("table").geomadr[0]
+    assert box not in culled._geoms_below(data, floor_z)
+    assert table in culled._geoms_below(data, floor_z)  # its top is at 0.80 m < 0.813 m
+    assert "left_hand_collision" not in hidden
+
+
 def test_hands_are_in_the_cloud_when_reaching():
     model, data = _scene(table=False, box=False)
     for first in (22, 29):  # left, right shoulder pitch

@@ -96,6 +96,12 @@ class CameraConfig:
     ``geomgroups`` selects what the rays can hit. The default (0, 3) is the scene plus the
     robot's collision capsules: the arms and hands stay in the cloud (as in DP3) at 1-2 ms per
     capture. (0, 1) hits the robot's visual meshes instead: truer hand shapes, 8-14 ms.
+
+    ``cull_below_crop``: before casting the cloud's rays, hide every geom whose world bounding
+    box lies wholly below the crop floor (floor, table top, legs). This changes no cropped
+    point: the camera is above the crop floor, so a ray reaches a point inside the crop only
+    through heights above the floor, where a hidden geom has no surface. It is skipped while
+    depth noise is on (noise could lift a hidden surface's point into the crop).
     """
 
     mount_body: str = "torso_link"
@@ -114,6 +120,7 @@ class CameraConfig:
     depth_noise_std: float = 0.0
     fps_tree_height: int = 5
     fallback_distance: float = 0.5
+    cull_below_crop: bool = True
     perturbation: CloudPerturbation | None = None
 
     def __post_init__(self) -> None:
@@ -137,6 +144,8 @@ class CameraConfig:
             raise bad("crop_max", f"every entry > crop_min = {self.crop_min}")
         if not self.geomgroups or not all(0 <= g < 6 for g in self.geomgroups):
             raise bad("geomgroups", "a non-empty tuple of MuJoCo geom groups in 0..5")
+        if len(set(self.geomgroups)) == 6:
+            raise bad("geomgroups", "at most 5 of the 6 groups (one stays free for culling)")
         if not self.depth_noise_std >= 0:
             raise bad("depth_noise_std", "a float >= 0")
         if not 1 <= self.fps_tree_height <= 12:
@@ -204,6 +213,11 @@ class EgocentricCamera:
         self._directions_mount = self.directions_camera @ self.mount_T_camera[:3, :3].T
         self._geomgroup = np.zeros(6, dtype=np.uint8)
         self._geomgroup[list(cfg.geomgroups)] = 1
+        self._hidden_group = int(np.flatnonzero(self._geomgroup == 0)[0])
+        seen = self._geomgroup[model.geom_group] == 1
+        self._cull_candidates = np.flatnonzero(seen)  # geoms the rays could hit at all
+        aabb = model.geom_aabb[self._cull_candidates]  # local frame: centre (3), half size (3)
+        self._aabb_centre, self._aabb_half = aabb[:, :3].copy(), aabb[:, 3:].copy()
         n = cfg.width * cfg.height
         self._geom_id = np.empty(n, dtype=np.int32)
         self._dist = np.empty(n, dtype=np.float64)
@@ -227,30 +241,44 @@ class EgocentricCamera:
         world_T_mount[:3, 3] = data.xpos[self._mount_id]
         return world_T_mount @ self.mount_T_camera
 
-    def cast(self, data, rng: np.random.Generator | None = None) -> DepthFrame:
-        """Cast all rays from the current kinematics in ``data`` (xpos/xmat, geom_xpos)."""
+    def cast(
+        self, data, rng: np.random.Generator | None = None, hide_below_z: float | None = None
+    ) -> DepthFrame:
+        """Cast all rays from the current kinematics in ``data`` (xpos/xmat, geom_xpos).
+
+        ``hide_below_z``: geoms whose world bounding box lies wholly below this height are
+        not hit (their group is switched to an unseen one for the cast and restored after).
+        """
         import mujoco
 
         cfg = self.config
+        hidden = self._geoms_below(data, hide_below_z) if hide_below_z is not None else None
         world_R_mount = data.xmat[self._mount_id].reshape(3, 3)
         world_T_camera = self.world_T_camera(data)
         origin = np.ascontiguousarray(world_T_camera[:3, 3])
         directions_world = np.ascontiguousarray(self._directions_mount @ world_R_mount.T)
         n = directions_world.shape[0]
-        mujoco.mj_multiRay(
-            self.model,
-            data,
-            origin,
-            directions_world.reshape(-1),
-            self._geomgroup,
-            1,  # static (world-body) geoms are visible
-            self._mount_id,  # the camera sits inside head_collision on torso_link
-            self._geom_id,
-            self._dist,
-            None,
-            n,
-            cfg.max_range,
-        )
+        if hidden is not None and len(hidden):
+            saved = self.model.geom_group[hidden].copy()
+            self.model.geom_group[hidden] = self._hidden_group
+        try:
+            mujoco.mj_multiRay(
+                self.model,
+                data,
+                origin,
+                directions_world.reshape(-1),
+                self._geomgroup,
+                1,  # static (world-body) geoms are visible
+                self._mount_id,  # the camera sits inside head_collision on torso_link
+                self._geom_id,
+                self._dist,
+                None,
+                n,
+                cfg.max_range,
+            )
+        finally:
+            if hidden is not None and len(hidden):
+                self.model.geom_group[hidden] = saved
         depth = self._dist.copy()
         if cfg.depth_noise_std > 0:
             if rng is None:
@@ -268,17 +296,35 @@ class EgocentricCamera:
             directions_world=directions_world,
         )
 
+    def _geoms_below(self, data, z: float) -> np.ndarray:
+        """Ids of the visible geoms whose world bounding box tops out below height ``z``:
+        top = p_z + R[2] . c + |R[2]| . h for the geom's local box (centre c, half size h)."""
+        ids = self._cull_candidates
+        row_z = data.geom_xmat[ids, 6:9]  # third row of each geom's world rotation
+        top = (
+            data.geom_xpos[ids, 2]
+            + np.einsum("ij,ij->i", row_z, self._aabb_centre)
+            + np.einsum("ij,ij->i", np.abs(row_z), self._aabb_half)
+        )
+        return ids[top < z]
+
     def capture(self, data, rng: np.random.Generator) -> tuple[np.ndarray, list[str]]:
         """The (num_points, 3) float32 cloud in the pelvis frame (perturbed under the camera
         condition) and the warnings raised while making it."""
         cfg = self.config
-        frame = self.cast(data, rng)
+        world_R_pelvis = data.xmat[self._base_id].reshape(3, 3)
+        world_p_pelvis = data.xpos[self._base_id]
+        crop_floor_z = world_p_pelvis[2] + cfg.crop_min[2]  # the gravity frame's z is world z
+        cull = (
+            cfg.cull_below_crop
+            and cfg.depth_noise_std == 0
+            and self.world_T_camera(data)[2, 3] > crop_floor_z
+        )
+        frame = self.cast(data, rng, hide_below_z=crop_floor_z if cull else None)
         depth = frame.depth.reshape(-1)
         hit = np.isfinite(depth)
         points_world = frame.world_p_camera + depth[hit, None] * frame.directions_world[hit]
 
-        world_R_pelvis = data.xmat[self._base_id].reshape(3, 3)
-        world_p_pelvis = data.xpos[self._base_id]
         yaw = np.arctan2(world_R_pelvis[1, 0], world_R_pelvis[0, 0])
         c, s = np.cos(yaw), np.sin(yaw)
         world_R_gravity = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
