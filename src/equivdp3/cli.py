@@ -224,5 +224,48 @@ def render_cmd(
     typer.echo(f"{verdict} after {result.length} steps\n{result.video}\n{result.clouds}")
 
 
+@app.command("expert-rate")
+def expert_rate_cmd(
+    task: Annotated[str, typer.Option(help="Task: pick_place or loco_manip.")] = "pick_place",
+    condition: Annotated[str, typer.Option(help="Condition: id, ood or camera.")] = "id",
+    episodes: Annotated[int, typer.Option(help="Number of seeded episodes.")] = 100,
+    seed: Annotated[int, typer.Option(help="First seed; episodes use seed, seed+1, ...")] = 0,
+) -> None:
+    """Run the scripted expert over seeded episodes; print success rate, failure reasons and
+    the real-time factor (clouds at the planner rate)."""
+    from equivdp3.experts.rate import expert_rate
+
+    result = expert_rate(task, condition, range(seed, seed + episodes))
+    typer.echo("\n".join(result.lines()))
+
+
+@app.command("record")
+def record_cmd(
+    out: Annotated[Path, typer.Option(help="Zarr store to create or extend (resumes).")],
+    task: Annotated[str, typer.Option(help="Task: pick_place or loco_manip.")] = "pick_place",
+    condition: Annotated[str, typer.Option(help="Condition: id, ood or camera.")] = "id",
+    episodes: Annotated[int, typer.Option(help="Successful episodes to record.")] = 5,
+    seed: Annotated[int, typer.Option(help="First seed to try.")] = 0,
+    max_attempts: Annotated[int, typer.Option(help="Seeds to try at most.")] = 200,
+    keep_failures: Annotated[bool, typer.Option(help="Also record failed episodes.")] = False,
+) -> None:
+    """Record scripted-expert episodes (clouds, state, commands, MimicGen extras, subtask
+    boundaries) into a DP3-layout zarr store."""
+    from equivdp3 import experts, sim
+    from equivdp3.sim.record import record_episodes
+
+    env = sim.make(task, condition=condition)
+    summary = record_episodes(
+        out,
+        env,
+        lambda e: experts.make(task, e),
+        range(seed, seed + max_attempts),
+        episodes,
+        generator=f"expert:{task}",
+        keep_failures=keep_failures,
+    )
+    typer.echo("\n".join(summary.lines()))
+
+
 if __name__ == "__main__":  # pragma: no cover
     app()

@@ -3,7 +3,8 @@
 Segments (wrist link targets; ``box`` is the gravity-aligned box frame, ``bin`` the bin frame
 at its floor's top centre; the hand capsule's centre sits 0.075 m ahead of the wrist link):
 
-    approach  behind  box   x = -back, y = +-(w/2 + r + pre), z = +above   (hands open)
+    approach  over    box   x = -back, y = +-(w/2 + r + pre), z = h/2 + over (left only)
+              down    box   x = -back, y = +-(w/2 + r + pre), z = +above
               beside  box   y = +-(w/2 + r + pre), z = 0
     grasp     squeeze box   y = +-(w/2 + r - squeeze), z = 0       (hands closed)
     lift      lift    box   the squeeze targets raised by ``lift``  (frame read at lift start)
@@ -35,7 +36,8 @@ class PickPlaceExpertConfig:
     pre: float = 0.03
     squeeze: float = 0.03
     above: float = 0.03
-    back: float = 0.12
+    back: float = 0.0
+    over: float = 0.08  # palms this far above the box top while moving out over it
     lift: float = 0.12
     clearance: float = 0.03
     press: float = 0.015
@@ -59,7 +61,8 @@ class PickPlaceExpert(SegmentExpert):
     """``experts.make("pick_place", env)``."""
 
     STEPS = {
-        "behind": 30,
+        "over": 25,
+        "down": 20,
         "beside": 20,
         "squeeze": 20,
         "lift": 30,
@@ -69,7 +72,8 @@ class PickPlaceExpert(SegmentExpert):
         "retreat": 20,
     }
     HOLDS = {
-        "behind": 0,
+        "over": 0,
+        "down": 0,
         "beside": 5,
         "squeeze": 15,
         "lift": 5,
@@ -101,9 +105,17 @@ class PickPlaceExpert(SegmentExpert):
             left, right = _wrists(x, gap, z)
             return Segment(name, subtask, frame, left, right, hands, steps[name], self.HOLDS[name])
 
-        behind = _wrists(x - c.back, out_gap, c.above)
+        # only the left palm passes over the box (it starts above it); the right one, on the
+        # bin side, goes straight down beside the box: reaching inwards high up it gets stuck
+        over = (
+            _wrists(x - c.back, out_gap, h / 2 + c.over)[0],
+            _wrists(x - c.back, out_gap, c.above)[1],
+        )
+        down = _wrists(x - c.back, out_gap, c.above)
+        opened = (0.0, 0.0)
         return [
-            Segment("behind", "approach", "box_upright", *behind, (0.0, 0.0), steps["behind"]),
+            Segment("over", "approach", "box_upright", *over, opened, steps["over"]),
+            Segment("down", "approach", "box_upright", *down, opened, steps["down"]),
             seg("beside", "approach", "box_upright", out_gap, 0.0, (0.0, 0.0)),
             seg("squeeze", "grasp", "box_upright", in_gap, 0.0, (1.0, 1.0)),
             seg("lift", "lift", "box_upright", in_gap, c.lift + c.sag, (1.0, 1.0)),

@@ -1,0 +1,223 @@
+"""Roll a policy out in an env and record its episodes into the planner's zarr store.
+
+One frame per control step t holds what the policy saw and did: the observation before the
+command (cloud (1024, 3), state (28,)), the command (23,), and privileged extras that
+MimicGen needs to re-target a source demo (facts.md section 3):
+
+    box_pose     (7,)  world pose of the box (x, y, z, qw, qx, qy, qz)
+    bin_pose     (7,)  world pose of the bin
+    pelvis_pose  (7,)  world pose of the pelvis
+    wrist_targets (14,) the commanded left, right wrist poses in the pelvis frame
+    subtask      ()    index into ``SUBTASKS`` of the expert segment that produced the step
+
+Episode meta: seed, success, failure reason, subgoals, length, ``subtask_ends`` (for each
+subtask the frame index where it ends, exclusive: subtask k covers frames
+[ends[k-1], ends[k])), the expert's segment log and the task's per-episode draws.
+
+The env and the policy come from the caller (``sim`` never imports ``experts``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from equivdp3.sim import transforms as tf
+from equivdp3.spec import Command
+
+SUBTASKS = ("approach", "grasp", "lift", "carry", "place")
+EXTRA_KEYS = ("box_pose", "bin_pose", "pelvis_pose", "wrist_targets", "subtask")
+
+
+@dataclass
+class Rollout:
+    """One episode: per-step arrays (T frames) and its outcome."""
+
+    seed: int
+    success: bool
+    failure_reason: str | None
+    subgoals: dict[str, int | None]
+    length: int
+    point_cloud: np.ndarray | None  # (T, N, 3) when every step captured a cloud
+    state: np.ndarray
+    action: np.ndarray
+    extras: dict[str, np.ndarray]
+    meta: dict[str, Any] = field(default_factory=dict)
+    wall_s: float = 0.0
+    clouds: int = 0
+
+
+def _pose(world_T: np.ndarray) -> np.ndarray:
+    return tf.T_to_pose(world_T)
+
+
+def rollout(
+    env, policy, seed: int, *, cloud_every: int = 1, max_steps: int | None = None
+) -> Rollout:
+    """Run ``policy`` (policy contract) for one seeded episode.
+
+    ``cloud_every`` = 1 captures a cloud at every step (recording); 8 captures one per planner
+    call (the planner's rate), which is what a real-time-factor measurement should include.
+    """
+    if cloud_every < 1:
+        raise ValueError(f"cloud_every must be >= 1, got {cloud_every}")
+    t0 = time.perf_counter()
+    policy.reset()
+    obs, info = env.reset(seed=seed, capture_cloud=True)
+    clouds = [obs["point_cloud"]]
+    states, actions = [], []
+    extras: dict[str, list] = {k: [] for k in EXTRA_KEYS}
+    limit = env.max_steps if max_steps is None else max_steps
+    subtask_of = {name: i for i, name in enumerate(SUBTASKS)}
+    steps = 0
+    n_clouds = 1
+    while steps < limit:
+        priv = env.privileged()
+        action = np.asarray(policy.select_action(obs), dtype=np.float64)
+        states.append(obs["state"])
+        actions.append(action)
+        extras["box_pose"].append(
+            _pose(priv["world_T_box"]) if "world_T_box" in priv else np.zeros(7)
+        )
+        extras["bin_pose"].append(
+            _pose(priv["world_T_bin"]) if "world_T_bin" in priv else np.zeros(7)
+        )
+        extras["pelvis_pose"].append(_pose(priv["world_T_pelvis"]))
+        extras["wrist_targets"].append(
+            np.concatenate([action[Command.LEFT_WRIST], action[Command.RIGHT_WRIST]])
+        )
+        log = getattr(policy, "segment_log", None)
+        extras["subtask"].append(float(subtask_of.get(log[-1][1], -1)) if log else -1.0)
+        capture = (steps + 1) % cloud_every == 0
+        obs, _, terminated, truncated, info = env.step(action, capture_cloud=capture)
+        steps += 1
+        if capture:
+            n_clouds += 1
+        if terminated or truncated:
+            break
+        clouds.append(obs["point_cloud"])
+    point_cloud = None
+    if cloud_every == 1:
+        point_cloud = np.stack(clouds[:steps]).astype(np.float32)
+    ends = {}
+    if hasattr(policy, "subtask_ends"):
+        ends = {k: min(int(v), steps) for k, v in policy.subtask_ends.items()}
+    meta = {
+        "seed": int(seed),
+        "success": bool(info["success"]),
+        "failure_reason": info["failure_reason"],
+        "subgoals": info["subgoals"],
+        "length": steps,
+        "subtask_ends": ends,
+        "segments": [list(s) for s in getattr(policy, "segment_log", [])],
+        "episode": env.episode_meta,
+    }
+    return Rollout(
+        seed=int(seed),
+        success=bool(info["success"]),
+        failure_reason=info["failure_reason"],
+        subgoals=dict(info["subgoals"]),
+        length=steps,
+        point_cloud=point_cloud,
+        state=np.stack(states).astype(np.float32),
+        action=np.stack(actions).astype(np.float32),
+        extras={k: np.asarray(v, dtype=np.float32) for k, v in extras.items()},
+        meta=meta,
+        wall_s=time.perf_counter() - t0,
+        clouds=n_clouds,
+    )
+
+
+@dataclass
+class RecordSummary:
+    path: str
+    attempts: int
+    kept: int  # recorded by this call
+    total: int  # episodes in the store now
+    failure_reasons: dict[str, int]
+    wall_s: float
+
+    def lines(self) -> list[str]:
+        rate = self.kept / self.attempts if self.attempts else 0.0
+        return [
+            f"recorded {self.kept} episodes into {self.path} from {self.attempts} attempts "
+            f"({100 * rate:.1f}% kept) in {self.wall_s:.1f} s; the store holds {self.total}",
+            f"failure reasons: {self.failure_reasons or 'none'}",
+        ]
+
+
+def record_episodes(
+    path: str | Path,
+    env,
+    make_policy: Callable[[Any], Any],
+    seeds: Iterable[int],
+    n_episodes: int,
+    *,
+    generator: str,
+    keep_failures: bool = False,
+    progress: Callable[[Rollout], None] | None = None,
+) -> RecordSummary:
+    """Record up to ``n_episodes`` successful episodes (all, with ``keep_failures``) from the
+    given seeds into a DP3-layout store; reopening a store resumes (seeds already in it are
+    skipped)."""
+    from equivdp3.data.store import DatasetWriter, ReplayDataset
+
+    path = Path(path)
+    done_seeds: set[int] = set()
+    if path.exists():
+        done_seeds = {int(m["seed"]) for m in ReplayDataset.open(path).episode_meta}
+    seeds_list = [int(s) for s in seeds]
+    attrs = {
+        "task": env.task,
+        "condition": env.condition,
+        "generator": generator,
+        "seeds": seeds_list,
+        "units": {
+            "position": "m",
+            "angle": "rad",
+            "quaternion": "wxyz",
+            "time_step_s": env.control_dt,
+        },
+        "frames": {
+            "point_cloud": "pelvis (perturbed camera frame under condition=camera)",
+            "state": "spec.State: wrists and torso in the pelvis frame, base in the world",
+            "action": "spec.Command: wrist targets in the pelvis frame",
+            "box_pose": "world",
+            "bin_pose": "world",
+            "pelvis_pose": "world",
+            "wrist_targets": "pelvis (left 7, right 7)",
+            "subtask": f"index into {list(SUBTASKS)}",
+        },
+        "subtasks": list(SUBTASKS),
+    }
+    writer = DatasetWriter(path, attrs=attrs, extra_keys=EXTRA_KEYS)
+    start = writer.n_episodes
+    t0 = time.perf_counter()
+    attempts, reasons = 0, Counter()
+    for seed in seeds_list:
+        if writer.n_episodes >= n_episodes:
+            break
+        if seed in done_seeds:
+            continue
+        policy = make_policy(env)
+        result = rollout(env, policy, seed, cloud_every=1)
+        attempts += 1
+        if progress is not None:
+            progress(result)
+        if not result.success:
+            reasons[result.failure_reason or "unknown"] += 1
+            if not keep_failures:
+                continue
+        writer.add_episode(
+            result.point_cloud, result.state, result.action, result.meta, result.extras
+        )
+    kept = writer.n_episodes - start
+    return RecordSummary(
+        str(path), attempts, kept, writer.n_episodes, dict(reasons), time.perf_counter() - t0
+    )
