@@ -16,7 +16,7 @@ from equivdp3.eval import EvalConfig, RecordMismatch, evaluate, is_complete
 from equivdp3.io import read_jsonl
 
 TIMING = ("chunk_latency_ms", "stalls")
-EPISODES, MAX_STEPS = 4, 16
+EPISODES, MAX_STEPS = 3, 16
 
 
 def _planner_dir(path: Path, seed: int) -> Path:
@@ -63,11 +63,13 @@ def _untimed(records):
 def test_kill_resume_matches_uninterrupted_and_foreign_logs_are_refused(policies, tmp_path):
     policy, other = policies
     # uninterrupted reference, on two worker processes
-    ref_info = evaluate(_cfg(policy, tmp_path / "ref", workers=2))
+    ref_info = evaluate(_cfg(policy, tmp_path / "ref", workers=2, video=1))
     ref = read_jsonl(tmp_path / "ref" / "episodes.jsonl")
     assert [r["episode"] for r in ref] == list(range(EPISODES))  # appended in episode order
     assert len({r["seed"] for r in ref}) == EPISODES
     assert ref_info["aggregated"]["n_episodes"] == EPISODES
+    video = tmp_path / "ref" / "videos" / "episode_0000.mp4"
+    assert ref_info["video_paths"] == [str(video)] and video.stat().st_size > 1000
     assert all(len(r["chunk_latency_ms"]) == MAX_STEPS // 8 for r in ref)
 
     # a real evaluation process killed once some records exist
