@@ -3,7 +3,7 @@ cost of one physics step, one IK solve and one cloud capture.
 
     .venv/bin/python benchmarks/sim.py [--episodes 2] [--seed 0] [--steps 500] [--json out.json]
 
-Real-time factor = simulated seconds (steps x 0.02 s) / wall seconds, three ways:
+Real-time factor = simulated seconds (steps x 0.02 s) / seconds taken, three ways:
 
 - ``planner-rate clouds``: the expert drives the env, clouds are captured on the steps that
   feed a T_obs = 2, T_act = 8 planner (2 of every 8 steps, as the sync runner does for the
@@ -13,9 +13,10 @@ Real-time factor = simulated seconds (steps x 0.02 s) / wall seconds, three ways
   cost of data generation, where every step's cloud is recorded when the expert replans
   every step).
 
-BLAS/OpenMP are set to one thread before numpy loads (``--pin`` also pins the process to one
-CPU, which on a busy shared machine measures the neighbours too). The
-machine is shared, so numbers drift between runs; report the median of the episodes.
+Everything runs in one thread (BLAS/OpenMP set to one thread before numpy loads). Each number
+comes twice: by this thread's CPU time (what one dedicated core takes; stable on a busy
+machine) and by the wall clock (which on a shared machine also counts the neighbours).
+``--pin`` also pins the process to one CPU.
 """
 
 from __future__ import annotations
@@ -40,38 +41,54 @@ def pin_to_one_core() -> int | None:
     return cpu
 
 
-def expert_rollout(env, expert, seed: int, steps: int, cloud_schedule) -> tuple[float, int]:
-    """(wall seconds, steps done) of one expert episode with clouds where ``cloud_schedule(j)``."""
+class Clock:
+    """Wall time and this thread's CPU time: on a shared machine the wall clock also counts
+    the time the scheduler gave the neighbours, the CPU clock only this thread's own work
+    (what one dedicated core would take)."""
+
+    def __enter__(self) -> Clock:
+        self.wall0, self.cpu0 = time.perf_counter(), time.thread_time()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.wall = time.perf_counter() - self.wall0
+        self.cpu = time.thread_time() - self.cpu0
+
+
+def expert_rollout(env, expert, seed: int, steps: int, cloud_schedule) -> tuple[Clock, int]:
+    """(clock, steps done) of one expert episode with clouds where ``cloud_schedule(j)``."""
     obs, _ = env.reset(seed=seed, capture_cloud=True)
     expert.reset()
     history = [obs]
     done, j = False, 0
-    start = time.perf_counter()
-    while not done and j < steps:
-        for command in expert.predict_action_chunk(history[-expert.n_obs_steps :]):
-            obs, _, terminated, truncated, _ = env.step(
-                command, capture_cloud=cloud_schedule(j + 1)
-            )
-            history = history[-expert.n_obs_steps :] + [obs]
-            j += 1
-            done = terminated or truncated or j >= steps
-            if done:
-                break
-    return time.perf_counter() - start, j
+    with Clock() as clock:
+        while not done and j < steps:
+            for command in expert.predict_action_chunk(history[-expert.n_obs_steps :]):
+                obs, _, terminated, truncated, _ = env.step(
+                    command, capture_cloud=cloud_schedule(j + 1)
+                )
+                history = history[-expert.n_obs_steps :] + [obs]
+                j += 1
+                done = terminated or truncated or j >= steps
+                if done:
+                    break
+    return clock, j
 
 
-def median_call_ms(fn, repeats: int, warmup: int = 5) -> float:
+def median_call_ms(fn, repeats: int, warmup: int = 5) -> tuple[float, float]:
+    """Median (wall ms, CPU ms) per call."""
     for _ in range(warmup):
         fn()
-    times = []
+    wall, cpu = [], []
     for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1e3 * statistics.median(times)
+        with Clock() as clock:
+            fn()
+        wall.append(clock.wall)
+        cpu.append(clock.cpu)
+    return 1e3 * statistics.median(wall), 1e3 * statistics.median(cpu)
 
 
-def per_call_costs(env, expert, seed: int, into_episode: int, repeats: int) -> dict[str, float]:
+def per_call_costs(env, expert, seed: int, into_episode: int, repeats: int) -> dict:
     """Median per-call cost at a state ``into_episode`` steps into an expert episode."""
     import mujoco
 
@@ -82,20 +99,24 @@ def per_call_costs(env, expert, seed: int, into_episode: int, repeats: int) -> d
         into_episode = done_steps // 2
         expert_rollout(env, expert, seed, into_episode, lambda j: False)
     m, d = env.model, env.data
-    out = {"contacts_at_state": float(d.ncon), "state_step": float(into_episode)}
-    out["cloud capture (env.capture_cloud)"] = median_call_ms(env.capture_cloud, repeats)
+    calls = {"state": {"step": into_episode, "contacts": int(d.ncon)}}
+    calls["cloud capture (env.capture_cloud)"] = median_call_ms(env.capture_cloud, repeats)
     camera = EgocentricCamera(m, CameraConfig(**env.config.camera_options))
-    out["cloud ray cast only (mj_multiRay)"] = median_call_ms(lambda: camera.cast(d), repeats)
+    crop_floor_z = d.xpos[m.body("pelvis").id][2] + camera.config.crop_min[2]
+    calls["ray cast, as in capture (geoms below the crop hidden)"] = median_call_ms(
+        lambda: camera.cast(d, hide_below_z=crop_floor_z), repeats
+    )
+    calls["ray cast, every geom"] = median_call_ms(lambda: camera.cast(d), repeats)
     pelvis_T_left, pelvis_T_right = env.ik.forward(env.ik.q)
-    out["IK solve (pink, one QP)"] = median_call_ms(
+    calls["IK solve (pink, one QP)"] = median_call_ms(
         lambda: env.ik.solve(pelvis_T_left, pelvis_T_right), repeats
     )
-    out["physics substep (mj_step, 5 ms)"] = median_call_ms(lambda: mujoco.mj_step(m, d), repeats)
+    calls["physics substep (mj_step, 5 ms)"] = median_call_ms(lambda: mujoco.mj_step(m, d), repeats)
     hold = env.hold_command()
-    out["control step (env.step, 4 substeps + IK, no cloud)"] = median_call_ms(
+    calls["control step (env.step, 4 substeps + IK, no cloud)"] = median_call_ms(
         lambda: env.step(hold, capture_cloud=False), min(repeats, 50)
     )
-    return out
+    return calls
 
 
 def main() -> None:
@@ -109,52 +130,59 @@ def main() -> None:
     parser.add_argument(
         "--pin", action="store_true", help="pin to one CPU (worse on a busy shared machine)"
     )
+    parser.add_argument("--grid", default=None, help="camera rays WxH (default: the env's)")
     args = parser.parse_args()
     cpu = pin_to_one_core() if args.pin else None
+    options = {}
+    if args.grid:
+        width, height = (int(v) for v in args.grid.lower().split("x"))
+        options["camera_options"] = {"width": width, "height": height}
     load_before = os.getloadavg()
 
     from equivdp3 import experts, sim
     from equivdp3.sim.runners import needs_cloud, run_episode
 
-    env = sim.make(args.task)
+    env = sim.make(args.task, **options)
     expert = experts.make(args.task, env)
     steps = args.steps or env.max_steps
     schedules = {
         "planner-rate clouds (2 of 8 steps)": lambda j: needs_cloud(j, PLANNER_OBS, PLANNER_ACT),
         "no clouds": lambda j: False,
     }
-    rtf: dict[str, list[float]] = {name: [] for name in [*schedules, "run_episode (expert)"]}
+    names = [*schedules, "run_episode (expert, its own cloud schedule)"]
+    rtf = {name: {"wall": [], "cpu": []} for name in names}
     lengths = []
     for k in range(args.episodes):
         seed = args.seed + k
         for name, schedule in schedules.items():
-            wall, n = expert_rollout(env, expert, seed, steps, schedule)
-            rtf[name].append(n * env.control_dt / wall)
-        start = time.perf_counter()
-        result = run_episode(env, expert, seed=seed, max_steps=steps)
-        rtf["run_episode (expert)"].append(
-            result.length * env.control_dt / (time.perf_counter() - start)
-        )
+            clock, n = expert_rollout(env, expert, seed, steps, schedule)
+            rtf[name]["wall"].append(n * env.control_dt / clock.wall)
+            rtf[name]["cpu"].append(n * env.control_dt / clock.cpu)
+        with Clock() as clock:
+            result = run_episode(env, expert, seed=seed, max_steps=steps)
+        rtf[names[-1]]["wall"].append(result.length * env.control_dt / clock.wall)
+        rtf[names[-1]]["cpu"].append(result.length * env.control_dt / clock.cpu)
         lengths.append(result.length)
-    costs = per_call_costs(env, expert, args.seed, min(120, steps), args.repeats)
-
+    calls = per_call_costs(env, expert, args.seed, min(120, steps), args.repeats)
     load_after = os.getloadavg()
+
     where = f"pinned to CPU {cpu}" if cpu is not None else "one thread"
+    grid = f"{env._camera.config.width}x{env._camera.config.height}" if env._camera else "?"
     print(
-        f"task {args.task}, {args.episodes} episodes, lengths {lengths}, {where}, "
+        f"task {args.task}, camera {grid} rays, {args.episodes} episodes, lengths {lengths}, {where}, "
         f"1-min load average {load_before[0]:.1f} -> {load_after[0]:.1f} on {os.cpu_count()} CPUs"
     )
-    print("| rollout | real-time factor (median) | per episode |\n|---|---|---|")
-    for name, values in rtf.items():
-        per = ", ".join(f"{v:.1f}" for v in values)
-        print(f"| {name} | {statistics.median(values):.1f}x | {per} |")
-    print("\n| call | median ms |\n|---|---|")
-    for name, value in costs.items():
-        if name not in ("contacts_at_state", "state_step"):
-            print(f"| {name} | {value:.3f} |")
+    print("| rollout | real-time factor, CPU time | wall clock |\n|---|---|---|")
+    for name, v in rtf.items():
+        print(
+            f"| {name} | {statistics.median(v['cpu']):.1f}x | {statistics.median(v['wall']):.1f}x |"
+        )
+    print("\n| call (median) | CPU ms | wall ms |\n|---|---|---|")
+    for name, value in calls.items():
+        if name != "state":
+            print(f"| {name} | {value[1]:.3f} | {value[0]:.3f} |")
     print(
-        f"(per-call state: step {int(costs['state_step'])} of seed {args.seed}, "
-        f"{int(costs['contacts_at_state'])} contacts)"
+        f"(per-call state: step {calls['state']['step']} of seed {args.seed}, {calls['state']['contacts']} contacts)"
     )
     if args.json:
         from equivdp3.io import atomic_write_json
@@ -163,10 +191,13 @@ def main() -> None:
             args.json,
             {
                 "task": args.task,
+                "camera_grid": grid,
                 "lengths": lengths,
                 "cpu": cpu,
+                "load_average": [load_before[0], load_after[0]],
                 "real_time_factor": rtf,
-                "per_call_ms": costs,
+                "per_call_ms": {k: v for k, v in calls.items() if k != "state"},
+                "per_call_state": calls["state"],
             },
         )
     env.close()
