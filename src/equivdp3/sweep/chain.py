@@ -7,6 +7,8 @@ The return value is a small JSON-able outcome so it crosses process and cluster 
 
 from __future__ import annotations
 
+import os
+import sys
 import traceback
 from pathlib import Path
 from typing import Any
@@ -15,7 +17,20 @@ from equivdp3.sweep.jobs import Chain
 from equivdp3.sweep.markers import write_marker
 
 
-def run_chain(chain: Chain, state_dir: str) -> dict[str, Any]:
+def limit_threads(threads: int | None) -> None:
+    """Give this worker ``threads`` intra-op threads (torch, OpenMP, MKL), so chains that
+    share a machine do not oversubscribe its cores."""
+    if threads is None:
+        return
+    threads = max(1, int(threads))
+    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = str(threads)
+    if "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(threads)
+
+
+def run_chain(chain: Chain, state_dir: str, threads: int | None = None) -> dict[str, Any]:
+    limit_threads(threads)
     state = Path(state_dir)
     jobs: dict[str, str] = {}
     for i, job in enumerate(chain.jobs):

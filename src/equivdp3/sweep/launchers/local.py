@@ -7,6 +7,7 @@ MuJoCo threads do not survive ``fork``); ``jobs`` chains run at once.
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
@@ -33,7 +34,8 @@ class LocalLauncher(Launcher):
         outcomes: dict[str, dict[str, Any]] = {}
         ctx = mp.get_context("spawn")
         with ProcessPoolExecutor(max_workers=min(self.jobs, len(chains)), mp_context=ctx) as pool:
-            futures = {pool.submit(run_chain, c, state_dir): c for c in chains}
+            threads = max(1, (os.cpu_count() or 1) // self.jobs)
+            futures = {pool.submit(run_chain, c, state_dir, threads): c for c in chains}
             for fut in as_completed(futures):
                 chain = futures[fut]
                 try:

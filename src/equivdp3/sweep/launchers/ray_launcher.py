@@ -69,7 +69,7 @@ class RayLauncher(Launcher):
             remote = ray.remote(run_chain)
             refs = [
                 remote.options(num_cpus=c.num_cpus, num_gpus=c.num_gpus, max_retries=0).remote(
-                    c, state_dir
+                    c, state_dir, max(1, int(c.num_cpus))
                 )
                 for c in chains
             ]

@@ -127,7 +127,9 @@ class SlurmLauncher(Launcher):
         if not chains:
             return []
         ex = self.executor()
-        jobs = ex.map_array(run_chain, chains, [state_dir] * len(chains))
+        n = len(chains)
+        threads = None if self.cluster == "debug" else self.cpus_per_task  # debug: this process
+        jobs = ex.map_array(run_chain, chains, [state_dir] * n, [threads] * n)
         if not self.wait:
             return [
                 {"chain": c.key, "ok": None, "jobs": {}, "error": None, "slurm_job": j.job_id}
