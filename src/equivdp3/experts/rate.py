@@ -21,6 +21,7 @@ class ExpertRate:
     wall_s: float
     sim_s: float
     failed_seeds: list[int] = field(default_factory=list)
+    subgoal_counts: dict[str, int] = field(default_factory=dict)  # episodes reaching each
 
     @property
     def rate(self) -> float:
@@ -36,6 +37,13 @@ class ExpertRate:
             f"({100 * self.rate:.1f}%)",
             f"failure reasons: {self.failure_reasons or 'none'}"
             + (f" (seeds {self.failed_seeds})" if self.failed_seeds else ""),
+            "subgoals reached: "
+            + (
+                ", ".join(
+                    f"{k} {100 * v / self.episodes:.0f}%" for k, v in self.subgoal_counts.items()
+                )
+                or "none recorded"
+            ),
             f"{self.steps} control steps, {self.sim_s:.1f} s simulated in {self.wall_s:.1f} s "
             f"wall: {self.real_time_factor:.1f}x real time (clouds every 8 steps, resets included)",
         ]
@@ -50,6 +58,7 @@ def expert_rate(
 
     env = sim.make(task, condition=condition, **env_options)
     reasons: Counter[str] = Counter()
+    subgoals: Counter[str] = Counter()
     successes = steps = 0
     wall = 0.0
     seeds = [int(s) for s in seeds]
@@ -57,6 +66,8 @@ def expert_rate(
     for seed in seeds:
         result = rollout(env, experts.make(task, env), seed, cloud_every=cloud_every)
         steps += result.length
+        subgoals.update({k: 0 for k in result.subgoals})
+        subgoals.update([k for k, v in result.subgoals.items() if v is not None])
         wall += result.wall_s
         if result.success:
             successes += 1
@@ -75,4 +86,5 @@ def expert_rate(
         wall,
         steps * env.control_dt,
         failed,
+        dict(subgoals),
     )
