@@ -11,8 +11,8 @@ from typing import Any
 from equivdp3.sweep.grid import load_grid
 from equivdp3.sweep.launchers import make_launcher
 from equivdp3.sweep.launchers.base import Launcher
-from equivdp3.sweep.plan import missing_datasets, plan
-from equivdp3.sweep.run import run_sweep, state_dir_of
+from equivdp3.sweep.plan import missing_datasets
+from equivdp3.sweep.run import plan_all, run_sweep, state_dir_of
 from equivdp3.sweep.status import sweep_status
 
 
@@ -59,7 +59,7 @@ def sweep_main(
     root = Path(data_root) if data_root else Path.cwd()
     lau = build_launcher(launcher, out_p, options or {})
     if status:
-        chains = plan(g, out_p, root)
+        chains = plan_all(g, lau, out_p, root)
         st = sweep_status(chains, state_dir_of(out_p))
         echo(f"grid {g.name!r} under {out_p}")
         echo(st.format())

@@ -23,6 +23,17 @@ ENCODERS = ("equivdp3", "pointnet", "pointnet_aug", "dgcnn", "pct", "blind")
 CONDITIONS = ("id", "ood", "camera")
 RUNNERS = ("sync", "threaded")
 BUILTIN_GRIDS = ("paper", "cpu")
+# equivdp3.mimicgen GenerateConfig fields a recipe may set (task and out come from the grid)
+GENERATE_KEYS = {
+    "sources",
+    "n",
+    "seed",
+    "workers",
+    "condition",
+    "max_attempts",
+    "env_options",
+    "episode",
+}
 
 
 @dataclass
@@ -38,10 +49,24 @@ class TaskData:
     def __post_init__(self) -> None:
         if not isinstance(self.dataset, str) or not self.dataset:
             raise GridError(f"task dataset must be a non-empty path string, got {self.dataset!r}")
-        if self.generate is not None and not isinstance(self.generate, dict):
-            raise GridError(
-                f"task 'generate' must be a mapping of generator options, got {self.generate!r}"
-            )
+        if self.generate is not None:
+            g = self.generate
+            if not isinstance(g, dict) or not isinstance(g.get("sources"), str):
+                raise GridError(
+                    "task 'generate' must be a mapping with 'sources' (the source-demo store) "
+                    f"and 'n' (episodes to generate), got {g!r}"
+                )
+            if not _posint(g.get("n")):
+                raise GridError(f"task 'generate': 'n' must be a positive int, got {g.get('n')!r}")
+            unknown = set(g) - GENERATE_KEYS
+            if unknown:
+                raise GridError(
+                    f"task 'generate': unknown keys {sorted(unknown)}; known: {sorted(GENERATE_KEYS)}"
+                )
+
+    def sources_path(self, data_root: Path) -> Path:
+        p = Path(self.generate["sources"]).expanduser()
+        return p if p.is_absolute() else (data_root / p).resolve()
 
     def dataset_path(self, data_root: Path) -> Path:
         p = Path(self.dataset).expanduser()

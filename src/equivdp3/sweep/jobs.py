@@ -108,6 +108,51 @@ class EvalJob:
 
 
 @dataclass(frozen=True)
+class GenerateJob:
+    """Make a task's dataset with ``equivdp3.mimicgen`` from the grid's recipe (resuming a
+    partial store); finished once the store holds ``n`` episodes."""
+
+    task: str
+    dataset: str
+    sources: str
+    n: int
+    options: dict[str, Any] = field(default_factory=dict, hash=False)
+
+    @property
+    def key(self) -> str:
+        return f"generate/{self.task}"
+
+    def is_done(self) -> bool:
+        if not Path(self.dataset).exists():
+            return False
+        from equivdp3.data.store import ReplayDataset
+
+        return ReplayDataset.open(self.dataset).n_episodes >= self.n
+
+    def run(self) -> None:
+        from equivdp3.mimicgen.config import EpisodeConfig, GenerateConfig
+        from equivdp3.mimicgen.generate import generate
+        from equivdp3.sweep.exceptions import JobFailed
+
+        options = dict(self.options)
+        if "episode" in options:
+            options["episode"] = EpisodeConfig(**options["episode"])
+        report = generate(
+            GenerateConfig(
+                task=self.task,
+                sources=Path(self.sources),
+                out=Path(self.dataset),
+                n=self.n,
+                resume=True,
+                progress=False,
+                **options,
+            )
+        )
+        if not report.complete:
+            raise JobFailed(f"generation of {self.dataset} stopped short: {report.summary()}")
+
+
+@dataclass(frozen=True)
 class Chain:
     """Jobs that run in order on one worker: a cell's training, then its evaluations.
 

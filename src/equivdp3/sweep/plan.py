@@ -12,7 +12,14 @@ from pathlib import Path
 
 from equivdp3.sweep.exceptions import DatasetMissing
 from equivdp3.sweep.grid import Grid
-from equivdp3.sweep.jobs import Chain, EvalJob, TrainJob, expert_dir_of, run_dir_of
+from equivdp3.sweep.jobs import (
+    Chain,
+    EvalJob,
+    GenerateJob,
+    TrainJob,
+    expert_dir_of,
+    run_dir_of,
+)
 
 
 def plan(
@@ -78,6 +85,25 @@ def plan(
                 for c in grid.conditions
             )
             chains.append(Chain(f"{task}/expert", evals, num_cpus, 0.0))
+    return chains
+
+
+def plan_generation(grid: Grid, data_root: Path, num_cpus: float = 1.0) -> list[Chain]:
+    """One chain per task whose grid entry carries a ``generate`` recipe; it is done as soon
+    as the store holds the recipe's ``n`` episodes, so a present dataset costs nothing."""
+    chains = []
+    for task, data in grid.tasks.items():
+        if not data.generate:
+            continue
+        options = {k: v for k, v in data.generate.items() if k not in ("sources", "n")}
+        job = GenerateJob(
+            task=task,
+            dataset=str(data.dataset_path(Path(data_root))),
+            sources=str(data.sources_path(Path(data_root))),
+            n=int(data.generate["n"]),
+            options=options,
+        )
+        chains.append(Chain(f"generate/{task}", (job,), num_cpus, 0.0))
     return chains
 
 

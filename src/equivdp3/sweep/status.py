@@ -24,11 +24,14 @@ class SweepStatus:
         return {s: c.get(s, 0) for s in STATES}
 
     def format(self) -> str:
-        lines = [f"{'':6}" + "".join(f"{s:>9}" for s in STATES) + f"{'total':>9}"]
-        for kind in ("train", "eval", None):
+        lines = [f"{'':8}" + "".join(f"{s:>9}" for s in STATES) + f"{'total':>9}"]
+        kinds = ["train", "eval", None]
+        if any(k.startswith("generate/") for k in self.states):
+            kinds.insert(0, "generate")
+        for kind in kinds:
             c = self.counts(kind)
             lines.append(
-                f"{kind or 'all':6}"
+                f"{kind or 'all':8}"
                 + "".join(f"{c[s]:>9}" for s in STATES)
                 + f"{sum(c.values()):>9}"
             )

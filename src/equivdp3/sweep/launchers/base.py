@@ -16,9 +16,12 @@ class Launcher(ABC):
     gpus_per_task: float = 0.0
 
     @abstractmethod
-    def run(self, chains: list[Chain], state_dir: str) -> list[dict[str, Any]]:
+    def run(
+        self, chains: list[Chain], state_dir: str, wait: bool | None = None
+    ) -> list[dict[str, Any]]:
         """Run every chain; return one outcome per chain (see ``sweep.chain.run_chain``).
-        A launcher that only submits (SLURM without waiting) returns submission records."""
+        A launcher that only submits (SLURM without waiting) returns submission records;
+        ``wait=True`` makes every launcher return only once the chains have finished."""
 
     def describe(self) -> str:
         """One line for ``--dry-run``: where and how chains would run."""

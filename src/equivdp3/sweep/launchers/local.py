@@ -28,7 +28,9 @@ class LocalLauncher(Launcher):
     def describe(self) -> str:
         return f"local process pool, {self.jobs} chain(s) at once"
 
-    def run(self, chains: list[Chain], state_dir: str) -> list[dict[str, Any]]:
+    def run(
+        self, chains: list[Chain], state_dir: str, wait: bool | None = None
+    ) -> list[dict[str, Any]]:
         if not chains:
             return []
         outcomes: dict[str, dict[str, Any]] = {}

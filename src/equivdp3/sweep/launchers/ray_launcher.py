@@ -52,7 +52,9 @@ class RayLauncher(Launcher):
         where = f"cluster at {self.address}" if self.address else "a local Ray instance"
         return f"ray tasks on {where}"
 
-    def run(self, chains: list[Chain], state_dir: str) -> list[dict[str, Any]]:
+    def run(
+        self, chains: list[Chain], state_dir: str, wait: bool | None = None
+    ) -> list[dict[str, Any]]:
         if not chains:
             return []
         ray = _import_ray()

@@ -123,14 +123,16 @@ class SlurmLauncher(Launcher):
             f"cpus/task={self.cpus_per_task}, parallelism={self.array_parallelism})"
         )
 
-    def run(self, chains: list[Chain], state_dir: str) -> list[dict[str, Any]]:
+    def run(
+        self, chains: list[Chain], state_dir: str, wait: bool | None = None
+    ) -> list[dict[str, Any]]:
         if not chains:
             return []
         ex = self.executor()
         n = len(chains)
         threads = None if self.cluster == "debug" else self.cpus_per_task  # debug: this process
         jobs = ex.map_array(run_chain, chains, [state_dir] * n, [threads] * n)
-        if not self.wait:
+        if not (self.wait if wait is None else wait):
             return [
                 {"chain": c.key, "ok": None, "jobs": {}, "error": None, "slurm_job": j.job_id}
                 for c, j in zip(chains, jobs, strict=True)
