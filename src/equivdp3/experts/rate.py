@@ -20,6 +20,7 @@ class ExpertRate:
     steps: int
     wall_s: float
     sim_s: float
+    cpu_s: float
     failed_seeds: list[int] = field(default_factory=list)
     subgoal_counts: dict[str, int] = field(default_factory=dict)  # episodes reaching each
 
@@ -45,7 +46,8 @@ class ExpertRate:
                 or "none recorded"
             ),
             f"{self.steps} control steps, {self.sim_s:.1f} s simulated in {self.wall_s:.1f} s "
-            f"wall: {self.real_time_factor:.1f}x real time (clouds every 8 steps, resets included)",
+            f"wall: {self.real_time_factor:.1f}x real time ({self.sim_s / self.cpu_s:.1f}x per CPU "
+            f"second; clouds every 8 steps, resets included)",
         ]
 
 
@@ -60,7 +62,7 @@ def expert_rate(
     reasons: Counter[str] = Counter()
     subgoals: Counter[str] = Counter()
     successes = steps = 0
-    wall = 0.0
+    wall = cpu = 0.0
     seeds = [int(s) for s in seeds]
     failed = []
     for seed in seeds:
@@ -69,6 +71,7 @@ def expert_rate(
         subgoals.update({k: 0 for k in result.subgoals})
         subgoals.update([k for k, v in result.subgoals.items() if v is not None])
         wall += result.wall_s
+        cpu += result.cpu_s
         if result.success:
             successes += 1
         else:
@@ -85,6 +88,7 @@ def expert_rate(
         steps,
         wall,
         steps * env.control_dt,
+        cpu,
         failed,
         dict(subgoals),
     )

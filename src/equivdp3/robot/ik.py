@@ -45,6 +45,9 @@ class ArmIKConfig:
             )
 
 
+_EYE3 = np.eye(3)
+
+
 def _se3_to_matrix(se3) -> np.ndarray:
     return np.asarray(se3.homogeneous, dtype=np.float64)
 
@@ -151,8 +154,9 @@ class ArmIK:
             target = np.asarray(target, dtype=np.float64)
             if target.shape == (4, 4) and np.isfinite(target).all():
                 rot = target[:3, :3]
-                u, _, vt = np.linalg.svd(rot)  # nearest rotation, tolerates slight drift
-                rot = u @ vt
+                if np.abs(rot @ rot.T - _EYE3).max() > 1e-9:
+                    u, _, vt = np.linalg.svd(rot)  # nearest rotation, tolerates slight drift
+                    rot = u @ vt
                 if np.linalg.det(rot) < 0:
                     continue
                 task.set_target(pin.SE3(rot, target[:3, 3].copy()))

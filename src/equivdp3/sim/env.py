@@ -180,6 +180,9 @@ class G1Env:
         self._wrist_high = np.array(config.wrist_high)
         self._vel_lim = np.array(config.base_vel_limits)
         self._waist_lim = g1.WAIST_RPY_LIMITS
+        self._state_buf = np.empty(STATE_DIM)
+        self._q_inv = np.empty(4)
+        self._q_tmp = np.empty(4)
         self._camera = None
         self._camera_config = None
         self._camera_episode = None
@@ -319,19 +322,24 @@ class G1Env:
 
     # ---- observation --------------------------------------------------------------------
     def state(self) -> np.ndarray:
-        """The 28-d proprioception (``spec.State``), float32."""
+        """The 28-d proprioception (``spec.State``), float32.
+
+        Body b in the pelvis frame: ``p = R_pelvis^T (p_b - p_pelvis)``,
+        ``q = conj(q_pelvis) * q_b`` (MuJoCo's unit ``xquat``), sign-canonicalised.
+        """
+        mj = self._mj
         d = self.data
-        world_T_pelvis = _body_T(d, self._pelvis)
-        pelvis_T_world = tf.inv_T(world_T_pelvis)
-        out = np.empty(STATE_DIM)
-        for body, sl in (
-            (self._rwrist, slice(0, 7)),
-            (self._lwrist, slice(7, 14)),
-            (self._torso, slice(14, 21)),
-        ):
-            out[sl] = tf.T_to_pose(pelvis_T_world @ _body_T(d, body))
-        out[State.BASE_POS] = world_T_pelvis[:3, 3]
-        out[State.BASE_QUAT] = tf.mat_to_quat(world_T_pelvis[:3, :3])
+        out = self._state_buf
+        p0 = d.xpos[self._pelvis]
+        world_R_pelvis = d.xmat[self._pelvis].reshape(3, 3)
+        mj.mju_negQuat(self._q_inv, d.xquat[self._pelvis])
+        for body, start in ((self._rwrist, 0), (self._lwrist, 7), (self._torso, 14)):
+            out[start : start + 3] = (d.xpos[body] - p0) @ world_R_pelvis
+            mj.mju_mulQuat(self._q_tmp, self._q_inv, d.xquat[body])
+            out[start + 3 : start + 7] = self._q_tmp if self._q_tmp[0] >= 0 else -self._q_tmp
+        out[State.BASE_POS] = p0
+        q0 = d.xquat[self._pelvis]
+        out[State.BASE_QUAT] = q0 if q0[0] >= 0 else -q0
         return out.astype(np.float32)
 
     def _observe(self, capture_cloud: bool) -> dict:

@@ -50,6 +50,7 @@ class Rollout:
     extras: dict[str, np.ndarray]
     meta: dict[str, Any] = field(default_factory=dict)
     wall_s: float = 0.0
+    cpu_s: float = 0.0  # this process's CPU time (the machine may be shared)
     clouds: int = 0
 
 
@@ -67,7 +68,7 @@ def rollout(
     """
     if cloud_every < 1:
         raise ValueError(f"cloud_every must be >= 1, got {cloud_every}")
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     policy.reset()
     obs, info = env.reset(seed=seed, capture_cloud=True)
     clouds = [obs["point_cloud"]]
@@ -130,6 +131,7 @@ def rollout(
         extras={k: np.asarray(v, dtype=np.float32) for k, v in extras.items()},
         meta=meta,
         wall_s=time.perf_counter() - t0,
+        cpu_s=time.process_time() - c0,
         clouds=n_clouds,
     )
 

@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from equivdp3.spec import canonical_quat
-
 
 def quat_to_mat(q: np.ndarray) -> np.ndarray:
     w, x, y, z = np.asarray(q, float) / np.linalg.norm(q)
@@ -25,6 +23,13 @@ def quat_to_mat(q: np.ndarray) -> np.ndarray:
 def mat_to_quat(r: np.ndarray) -> np.ndarray:
     """Rotation matrix -> canonical wxyz quaternion (Shepperd's method, robust near 180 deg)."""
     r = np.asarray(r, float)
+    q = _quat_from_trace(r)
+    if q[0] < 0:
+        q = -q
+    return q
+
+
+def _quat_from_trace(r: np.ndarray) -> np.ndarray:
     t = np.trace(r)
     if t > 0:
         s = 2.0 * np.sqrt(t + 1.0)
@@ -38,7 +43,8 @@ def mat_to_quat(r: np.ndarray) -> np.ndarray:
         q[1 + i] = 0.25 * s
         q[1 + j] = (r[j, i] + r[i, j]) / s
         q[1 + k] = (r[k, i] + r[i, k]) / s
-    return canonical_quat(np.asarray(q))
+    q = np.asarray(q)
+    return q / np.sqrt(q @ q)
 
 
 def make_T(pos, rot) -> np.ndarray:

@@ -55,7 +55,7 @@ class PickPlaceConfig:
     pick_height: float = 0.05  # m above the start height
     # the episode starts with both wrists level at this pelvis-frame point (left; right
     # mirrored), above the table: the default pose's hands would sit in the table's edge
-    ready_left_wrist: tuple[float, float, float] = (0.08, 0.28, 0.30)  # above the box top
+    ready_left_wrist: tuple[float, float, float] = (0.08, 0.28, 0.34)  # above the box top
 
     def __post_init__(self) -> None:
         for name in ("box_mass", "box_x", "box_y", "box_yaw", "box_yaw_ood"):
