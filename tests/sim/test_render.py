@@ -82,3 +82,19 @@ def test_record_episode_writes_video_clouds_and_summary(tmp_path):
 def test_an_unknown_policy_directory_is_a_named_error(tmp_path):
     with pytest.raises(PolicyNotFound, match="model.safetensors"):
         load_policy(str(tmp_path), "pick_place", env=None)
+
+
+def test_a_saved_planner_directory_or_its_run_directory_loads(tmp_path):
+    torch = pytest.importorskip("torch")
+    from equivdp3.policy.config import preset
+    from equivdp3.policy.planner import DP3Planner
+
+    planner = DP3Planner(preset("cpu", down_dims=(16, 32, 64), encoder="pointnet"))
+    planner.fit_normalizers(torch.randn(50, 23), torch.randn(50, 28))
+    planner.save_pretrained(tmp_path / "policy")
+    for given in (tmp_path, tmp_path / "policy"):
+        loaded = load_policy(str(given), "pick_place", env=None)
+        assert isinstance(loaded, DP3Planner)
+        assert (loaded.n_obs_steps, loaded.n_action_steps) == (2, 8)
+        for key, value in planner.state_dict().items():
+            assert torch.equal(loaded.state_dict()[key], value)
