@@ -15,7 +15,7 @@ imageio = pytest.importorskip("imageio.v2")
 
 from equivdp3.sim import make  # noqa: E402
 from equivdp3.sim.exceptions import PolicyNotFound  # noqa: E402
-from equivdp3.sim.render import load_policy, record_episode  # noqa: E402
+from equivdp3.sim.render import load_policy, policy_label, record_episode  # noqa: E402
 from equivdp3.spec import COMMAND_DIM, Command, State  # noqa: E402
 
 
@@ -98,3 +98,8 @@ def test_a_saved_planner_directory_or_its_run_directory_loads(tmp_path):
         assert (loaded.n_obs_steps, loaded.n_action_steps) == (2, 8)
         for key, value in planner.state_dict().items():
             assert torch.equal(loaded.state_dict()[key], value)
+
+
+def test_planner_labels_name_the_run():
+    assert policy_label("runs/pick_place/equivdp3/n5/seed42/policy") == "equivdp3-n5-seed42"
+    assert policy_label("runs/pick_place/equivdp3/n5/seed42") == "equivdp3-n5-seed42"

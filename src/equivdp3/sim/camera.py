@@ -310,7 +310,11 @@ class EgocentricCamera:
 
     def capture(self, data, rng: np.random.Generator) -> tuple[np.ndarray, list[str]]:
         """The (num_points, 3) float32 cloud in the pelvis frame (perturbed under the camera
-        condition) and the warnings raised while making it."""
+        condition) and the warnings raised while making it.
+
+        Uses the kinematics in ``data`` as they are (``xpos``/``xmat``/``geom_xpos`` from the
+        last ``mj_forward`` or ``mj_step``), the same ones the env's state reads. Not
+        thread-safe: the cast briefly switches hidden geoms' groups in ``model``."""
         cfg = self.config
         world_R_pelvis = data.xmat[self._base_id].reshape(3, 3)
         world_p_pelvis = data.xpos[self._base_id]

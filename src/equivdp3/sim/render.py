@@ -94,6 +94,15 @@ def load_policy(policy: str, task: str, env, device: str = "cpu"):
     return DP3Planner.from_pretrained(path, device=device)
 
 
+def policy_label(policy: str) -> str:
+    """A file-name label for a planner directory: its last three path parts without a
+    trailing ``policy`` (``runs/pick_place/equivdp3/n5/seed42/policy`` -> ``equivdp3-n5-seed42``)."""
+    parts = list(Path(policy).resolve().parts)
+    if parts and parts[-1] == "policy":
+        parts.pop()
+    return "-".join(parts[-3:]) or "planner"
+
+
 @dataclass(frozen=True)
 class RenderOutputs:
     video: Path
@@ -246,7 +255,7 @@ def render_episode(
         agent = load_policy(policy, task, env, device)
         if "seed" in inspect.signature(agent.reset).parameters:
             agent.reset(seed=seed)  # the planner's DDIM noise; the runner's reset() keeps it
-        name = "expert" if policy == "expert" else Path(policy).resolve().name
+        name = "expert" if policy == "expert" else policy_label(policy)
         return record_episode(
             env,
             agent,
