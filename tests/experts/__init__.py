@@ -1,0 +1,1 @@
+"""Tests for equivdp3.experts (a package: test module names repeat across folders)."""
