@@ -1,0 +1,54 @@
+"""The Task 2 expert: a real rollout succeeds; its segments are object-centric."""
+
+import numpy as np
+import pytest
+
+from equivdp3.sim import transforms as tf
+from equivdp3.spec import COMMAND_DIM
+
+sim = pytest.importorskip("equivdp3.sim")
+experts = pytest.importorskip("equivdp3.experts")
+
+
+@pytest.fixture(scope="module")
+def env():
+    return sim.make("pick_place", condition="id")
+
+
+def test_expert_episode_succeeds_with_ordered_subgoals(env):
+    from equivdp3.sim.record import SUBTASKS, rollout
+
+    result = rollout(env, experts.make("pick_place", env), seed=7, cloud_every=8)
+    assert result.success, result.meta
+    pick, place = result.subgoals["pick"], result.subgoals["place"]
+    assert pick is not None and place is not None and pick < place
+    ends = [result.meta["subtask_ends"][s] for s in SUBTASKS]
+    assert ends == sorted(ends) and ends[-1] == result.length
+    assert np.isfinite(result.action).all() and result.action.shape == (result.length, COMMAND_DIM)
+
+
+def test_segments_are_relative_to_the_object(env):
+    env.reset(seed=0, capture_cloud=False)
+    priv = env.privileged()
+    moved = dict(priv)
+    shift = tf.make_T([0.02, -0.01, 0.0], tf.rot_z(0.1))
+    moved["world_T_box_upright"] = shift @ priv["world_T_box_upright"]
+    expert = experts.make("pick_place", env)
+    plan_a, plan_b = expert.plan(priv), expert.plan(moved)
+    assert [s.name for s in plan_a] == [s.name for s in plan_b]
+    for a, b in zip(plan_a, plan_b, strict=True):
+        np.testing.assert_allclose(a.frame_T_left, b.frame_T_left)
+        np.testing.assert_allclose(a.frame_T_right, b.frame_T_right)
+    assert {s.frame for s in plan_a} == {"box_upright", "bin"}
+    assert [s.subtask for s in plan_a][0] == "approach" and plan_a[-1].subtask == "place"
+
+
+def test_policy_contract_chunks(env):
+    obs, _ = env.reset(seed=0, capture_cloud=False)
+    expert = experts.make("pick_place", env, n_action_steps=8)
+    assert expert.n_obs_steps == 1 and expert.n_action_steps == 8
+    chunk = expert.predict_action_chunk([obs])
+    assert chunk.shape == (8, COMMAND_DIM) and np.isfinite(chunk).all()
+    expert.reset()
+    first = expert.select_action(obs)
+    np.testing.assert_allclose(first, chunk[0])

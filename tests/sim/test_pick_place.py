@@ -1,0 +1,75 @@
+"""Task 2 judging: success in the bin, box dropped, timeout, the pick subgoal."""
+
+import numpy as np
+import pytest
+
+sim = pytest.importorskip("equivdp3.sim")
+
+
+@pytest.fixture(scope="module")
+def env():
+    return sim.make("pick_place", condition="id", max_steps=30)
+
+
+def _place_box(env, xyz, yaw=0.0):
+    adr = env._box_qadr
+    env.data.qpos[adr : adr + 7] = [*xyz, np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)]
+    env.data.qvel[env._box_dadr : env._box_dadr + 6] = 0
+    env._mj.mj_forward(env.model, env.data)
+
+
+def _run(env, steps):
+    info = {}
+    for _ in range(steps):
+        _, _, terminated, truncated, info = env.step(env.hold_command(), capture_cloud=False)
+        if terminated or truncated:
+            return terminated, truncated, info
+    return False, False, info
+
+
+def test_box_resting_in_bin_is_success(env):
+    env.reset(seed=0, capture_cloud=False)
+    c = env.task_config
+    floor_top = c.table_height + c.bin_wall_thickness
+    _place_box(env, (*c.bin_xy, floor_top + c.box_size[2] / 2 + 0.002))
+    terminated, truncated, info = _run(env, 20)
+    assert terminated and not truncated
+    assert info["success"] and info["failure_reason"] is None
+    assert info["subgoals"]["place"] is not None
+
+
+def test_box_on_table_is_not_success_and_times_out(env):
+    env.reset(seed=1, capture_cloud=False)
+    terminated, truncated, info = _run(env, 40)
+    assert truncated and not terminated
+    assert not info["success"] and info["failure_reason"] == "timeout"
+    assert info["step"] == env.max_steps
+    assert info["subgoals"] == {"pick": None, "place": None}
+
+
+def test_box_off_the_table_is_dropped(env):
+    env.reset(seed=2, capture_cloud=False)
+    _place_box(env, (0.9, 0.9, 0.3))
+    terminated, _, info = _run(env, 3)
+    assert terminated and info["failure_reason"] == "box_dropped" and not info["success"]
+
+
+def test_lifted_box_reaches_pick(env):
+    env.reset(seed=3, capture_cloud=False)
+    start = env.privileged()["world_T_box"][:3, 3]
+    _place_box(env, (start[0], start[1], start[2] + 0.10))  # falls 2 mm in one step
+    *_, info = env.step(env.hold_command(), capture_cloud=False)
+    assert info["subgoals"]["pick"] == 1 and info["subgoals"]["place"] is None
+
+
+def test_box_pose_and_mass_are_randomised_within_ranges(env):
+    c = env.task_config
+    seen = []
+    for seed in range(6):
+        env.reset(seed=seed, capture_cloud=False)
+        x, y, z, yaw = env.episode_meta["box_start"]
+        assert c.box_x[0] <= x <= c.box_x[1] and c.box_y[0] <= y <= c.box_y[1]
+        assert c.box_yaw[0] <= yaw <= c.box_yaw[1]
+        assert c.box_mass[0] <= env.episode_meta["box_mass"] <= c.box_mass[1]
+        seen.append((x, y, yaw))
+    assert len(set(seen)) == 6
