@@ -83,7 +83,7 @@ class PickPlaceExpert(SegmentExpert):
         "retreat": 0,
     }
 
-    def __init__(self, env, config: PickPlaceExpertConfig | None = None, n_action_steps: int = 1):
+    def __init__(self, env, config: PickPlaceExpertConfig | None = None, n_action_steps: int = 8):
         self.config = config or PickPlaceExpertConfig()
         super().__init__(env, n_action_steps=n_action_steps)
 
