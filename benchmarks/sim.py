@@ -102,9 +102,9 @@ def per_call_costs(env, expert, seed: int, into_episode: int, repeats: int) -> d
     calls = {"state": {"step": into_episode, "contacts": int(d.ncon)}}
     calls["cloud capture (env.capture_cloud)"] = median_call_ms(env.capture_cloud, repeats)
     camera = EgocentricCamera(m, CameraConfig(**env.config.camera_options))
-    crop_floor_z = d.xpos[m.body("pelvis").id][2] + camera.config.crop_min[2]
-    calls["ray cast, as in capture (geoms below the crop hidden)"] = median_call_ms(
-        lambda: camera.cast(d, hide_below_z=crop_floor_z), repeats
+    hidden = camera.geoms_outside_view(d, d.xpos[m.body("pelvis").id], camera.world_R_gravity(d))
+    calls["ray cast, as in capture (geoms outside the view hidden)"] = median_call_ms(
+        lambda: camera.cast(d, hidden=hidden), repeats
     )
     calls["ray cast, every geom"] = median_call_ms(lambda: camera.cast(d), repeats)
     pelvis_T_left, pelvis_T_right = env.ik.forward(env.ik.q)

@@ -133,30 +133,40 @@ def test_crop_is_gravity_aligned_and_points_are_in_the_pelvis_frame():
     assert np.abs(points_gravity - cloud).max() > 0.02
 
 
-def test_culling_below_the_crop_changes_no_point():
-    model, data = _scene()
-    for first in (22, 29):  # hands forward, over the table
-        data.qpos[first] = -0.8
-        data.qpos[first + 3] = 0.3
+def test_culling_geoms_outside_the_view_changes_no_point():
+    spec = load_g1_spec()
+    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05])
+    table = spec.worldbody.add_body(name="table", pos=[0.55, 0.0, 0.4])
+    table.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.25, 0.5, 0.4])
+    box = spec.worldbody.add_body(name="box", pos=BOX_CENTER.tolist())
+    box.add_geom(name="box", type=mujoco.mjtGeom.mjGEOM_BOX, size=BOX_HALF.tolist())
+    far = spec.worldbody.add_body(name="shelf", pos=[1.6, 0.3, 1.0], euler=[0, 0, 0.4])
+    far.add_geom(name="shelf", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.2, 0.4, 0.3])
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.qpos[7:13] = LEGS
+    data.qpos[13:19] = LEGS
+    data.qpos[22:36] = [-0.8, 0.2, 0, 0.3, 0, 0, 0, -0.8, -0.2, 0, 0.3, 0, 0, 0]  # reaching
     tilt = Rotation.from_euler("xyz", [0.03, 0.08, -0.2])
     x, y, z, w = tilt.as_quat()
     data.qpos[3:7] = [w, x, y, z]
     mujoco.mj_forward(model, data)
     culled = EgocentricCamera(model)
-    plain = EgocentricCamera(model, CameraConfig(cull_below_crop=False))
+    plain = EgocentricCamera(model, CameraConfig(cull_outside_view=False))
     groups = model.geom_group.copy()
     a, _ = culled.capture(data, np.random.default_rng(0))
     b, _ = plain.capture(data, np.random.default_rng(0))
     np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(model.geom_group, groups)  # restored after the cast
-    floor_z = data.xpos[model.body("pelvis").id][2] + culled.config.crop_min[2]
-    hidden = {model.geom(g).name for g in culled._geoms_below(data, floor_z)}
-    assert {"floor", "left_shin", "right_thigh"} <= hidden
-    box = model.body("box").geomadr[0]
-    table = model.body("table").geomadr[0]
-    assert box not in culled._geoms_below(data, floor_z)
-    assert table in culled._geoms_below(data, floor_z)  # its top is at 0.80 m < 0.813 m
-    assert "left_hand_collision" not in hidden
+    pelvis = model.body("pelvis").id
+    hidden = {
+        model.geom(g).name
+        for g in culled.geoms_outside_view(data, data.xpos[pelvis], culled.world_R_gravity(data))
+    }
+    # the floor, the table (top at 0.80 m, under the crop floor), the legs and the far shelf
+    assert {"floor", "table", "shelf", "left_shin", "right_thigh"} <= hidden
+    assert not {"box", "left_hand_collision", "right_hand_collision"} & hidden
+    assert model.geom("shelf").id in plain.cast(data).geom_id  # in view, outside the crop
 
 
 def test_hands_are_in_the_cloud_when_reaching():

@@ -40,6 +40,7 @@ from equivdp3.sim.exceptions import CameraConfigError, CameraMountError
 D435_MOUNT_POS = (0.0576, 0.0175, 0.4299)
 D435_MOUNT_RPY = (0.0, 0.8308, 0.0)
 D435_DEPTH_FOV_DEG = (87.0, 58.0)  # horizontal, vertical
+CULL_MARGIN = 1e-6  # metres: absorbs rounding in the huge bounding boxes of planes
 
 
 @dataclass(frozen=True)
@@ -97,11 +98,12 @@ class CameraConfig:
     robot's collision capsules: the arms and hands stay in the cloud (as in DP3) at 1-2 ms per
     capture. (0, 1) hits the robot's visual meshes instead: truer hand shapes, 8-14 ms.
 
-    ``cull_below_crop``: before casting the cloud's rays, hide every geom whose world bounding
-    box lies wholly below the crop floor (floor, table top, legs). This changes no cropped
-    point: the camera is above the crop floor, so a ray reaches a point inside the crop only
-    through heights above the floor, where a hidden geom has no surface. It is skipped while
-    depth noise is on (noise could lift a hidden surface's point into the crop).
+    ``cull_outside_view``: before casting the cloud's rays, hide every geom whose bounding
+    box (in the gravity-aligned crop frame) misses the box around the camera and the crop box
+    (floor, table top, legs, far furniture). This changes no cropped point: a ray reaches a
+    point inside the crop along a segment from the camera, which lies inside the convex hull
+    of the camera and the crop box, where a hidden geom has no surface. It is skipped while
+    depth noise is on (noise could move a hidden surface's point into the crop).
     """
 
     mount_body: str = "torso_link"
@@ -120,7 +122,7 @@ class CameraConfig:
     depth_noise_std: float = 0.0
     fps_tree_height: int = 5
     fallback_distance: float = 0.5
-    cull_below_crop: bool = True
+    cull_outside_view: bool = True
     perturbation: CloudPerturbation | None = None
 
     def __post_init__(self) -> None:
@@ -235,6 +237,14 @@ class EgocentricCamera:
         dirs = np.stack([np.ones_like(uu), -uu * tan_h, -ww * tan_v], axis=-1)
         return dirs.reshape(-1, 3)
 
+    def world_R_gravity(self, data) -> np.ndarray:
+        """The crop frame's axes: z up, x the pelvis heading (its x axis projected on the
+        ground plane), ``yaw = atan2(R[1, 0], R[0, 0])`` of world_R_pelvis."""
+        world_R_pelvis = data.xmat[self._base_id].reshape(3, 3)
+        yaw = np.arctan2(world_R_pelvis[1, 0], world_R_pelvis[0, 0])
+        c, s = np.cos(yaw), np.sin(yaw)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
     def world_T_camera(self, data) -> np.ndarray:
         world_T_mount = np.eye(4)
         world_T_mount[:3, :3] = data.xmat[self._mount_id].reshape(3, 3)
@@ -242,17 +252,16 @@ class EgocentricCamera:
         return world_T_mount @ self.mount_T_camera
 
     def cast(
-        self, data, rng: np.random.Generator | None = None, hide_below_z: float | None = None
+        self, data, rng: np.random.Generator | None = None, hidden: np.ndarray | None = None
     ) -> DepthFrame:
         """Cast all rays from the current kinematics in ``data`` (xpos/xmat, geom_xpos).
 
-        ``hide_below_z``: geoms whose world bounding box lies wholly below this height are
-        not hit (their group is switched to an unseen one for the cast and restored after).
+        ``hidden``: geom ids the rays pass through (their group is switched to an unseen one
+        for the cast and restored after).
         """
         import mujoco
 
         cfg = self.config
-        hidden = self._geoms_below(data, hide_below_z) if hide_below_z is not None else None
         world_R_mount = data.xmat[self._mount_id].reshape(3, 3)
         world_T_camera = self.world_T_camera(data)
         origin = np.ascontiguousarray(world_T_camera[:3, 3])
@@ -296,17 +305,26 @@ class EgocentricCamera:
             directions_world=directions_world,
         )
 
-    def _geoms_below(self, data, z: float) -> np.ndarray:
-        """Ids of the visible geoms whose world bounding box tops out below height ``z``:
-        top = p_z + R[2] . c + |R[2]| . h for the geom's local box (centre c, half size h)."""
+    def geoms_outside_view(
+        self, data, world_p_frame: np.ndarray, world_R_frame: np.ndarray
+    ) -> np.ndarray:
+        """Ids of the visible geoms whose bounding box misses the hull box: the axis-aligned
+        box around the crop box and the camera, in the crop frame f (origin world_p_frame,
+        axes world_R_frame). For a geom with local box (centre c, half size h) and world pose
+        (p, R): centre_f = f_R_world (p + R c - world_p_frame), half_f = |f_R_world R| h."""
         ids = self._cull_candidates
-        row_z = data.geom_xmat[ids, 6:9]  # third row of each geom's world rotation
-        top = (
-            data.geom_xpos[ids, 2]
-            + np.einsum("ij,ij->i", row_z, self._aabb_centre)
-            + np.einsum("ij,ij->i", np.abs(row_z), self._aabb_half)
+        world_R_geom = data.geom_xmat[ids].reshape(-1, 3, 3)
+        centre_world = data.geom_xpos[ids] + np.einsum(
+            "nij,nj->ni", world_R_geom, self._aabb_centre
         )
-        return ids[top < z]
+        centre_f = (centre_world - world_p_frame) @ world_R_frame
+        frame_R_geom = np.einsum("ji,njk->nik", world_R_frame, world_R_geom)
+        half_f = np.einsum("nik,nk->ni", np.abs(frame_R_geom), self._aabb_half)
+        camera_f = (self.world_T_camera(data)[:3, 3] - world_p_frame) @ world_R_frame
+        lo = np.minimum(self._crop_min, camera_f) - CULL_MARGIN
+        hi = np.maximum(self._crop_max, camera_f) + CULL_MARGIN
+        outside = np.any((centre_f + half_f < lo) | (centre_f - half_f > hi), axis=1)
+        return ids[outside]
 
     def capture(self, data, rng: np.random.Generator) -> tuple[np.ndarray, list[str]]:
         """The (num_points, 3) float32 cloud in the pelvis frame (perturbed under the camera
@@ -318,20 +336,15 @@ class EgocentricCamera:
         cfg = self.config
         world_R_pelvis = data.xmat[self._base_id].reshape(3, 3)
         world_p_pelvis = data.xpos[self._base_id]
-        crop_floor_z = world_p_pelvis[2] + cfg.crop_min[2]  # the gravity frame's z is world z
-        cull = (
-            cfg.cull_below_crop
-            and cfg.depth_noise_std == 0
-            and self.world_T_camera(data)[2, 3] > crop_floor_z
-        )
-        frame = self.cast(data, rng, hide_below_z=crop_floor_z if cull else None)
+        world_R_gravity = self.world_R_gravity(data)
+        hidden = None
+        if cfg.cull_outside_view and cfg.depth_noise_std == 0:
+            hidden = self.geoms_outside_view(data, world_p_pelvis, world_R_gravity)
+        frame = self.cast(data, rng, hidden=hidden)
         depth = frame.depth.reshape(-1)
         hit = np.isfinite(depth)
         points_world = frame.world_p_camera + depth[hit, None] * frame.directions_world[hit]
 
-        yaw = np.arctan2(world_R_pelvis[1, 0], world_R_pelvis[0, 0])
-        c, s = np.cos(yaw), np.sin(yaw)
-        world_R_gravity = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         offset = points_world - world_p_pelvis
         points_gravity = offset @ world_R_gravity  # rows: gravity_R_world @ offset
         keep = np.all(
