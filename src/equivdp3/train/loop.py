@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from equivdp3.data import WindowDataset, make_split, validate
+from equivdp3.data import DatasetError, WindowDataset, make_split, validate
 from equivdp3.io import append_jsonl, atomic_write_json, atomic_write_text, read_jsonl
 from equivdp3.policy import DP3Planner
 from equivdp3.train.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
@@ -171,16 +171,18 @@ def train(
         "policy": policy_cfg.to_dict(),
         "train": train_cfg.to_dict(),
     }
-    if _prepare_directory(out, run_config, resume, force):
-        return out
-    out.mkdir(parents=True, exist_ok=True)
-    atomic_write_json(out / "config.json", run_config)
-    atomic_write_json(out / "split.json", split.to_dict())
-
     arrays, ends = ds.load(split.budget)
     train_data = WindowDataset(
         arrays, ends, policy_cfg.horizon, policy_cfg.n_obs_steps, policy_cfg.n_action_steps
     )
+    if len(train_data) == 0:
+        raise DatasetError(
+            f"the {split.n_demo} budget episodes yield no training windows: episodes need at "
+            f"least horizon - (n_obs_steps - 1) - (n_action_steps - 1) = "
+            f"{policy_cfg.horizon - policy_cfg.n_obs_steps - policy_cfg.n_action_steps + 2} "
+            "frames",
+            array="meta/episode_ends",
+        )
     val_data, val_ids = None, np.zeros(0, dtype=np.int64)
     if split.val:
         val_arrays, val_ends = ds.load(split.val)
@@ -194,6 +196,12 @@ def train(
         rng = np.random.default_rng(cfg.seed)
         n_val = min(len(val_data), cfg.max_val_windows)
         val_ids = np.sort(rng.choice(len(val_data), size=n_val, replace=False))
+    if _prepare_directory(out, run_config, resume, force):
+        return out
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(out / "config.json", run_config)
+    atomic_write_json(out / "split.json", split.to_dict())
+
     model.fit_normalizers(arrays["action"], arrays["state"], arrays["point_cloud"])
 
     steps_per_epoch = math.ceil(len(train_data) / cfg.batch_size)

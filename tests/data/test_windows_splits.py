@@ -1,0 +1,53 @@
+"""Windows padded at episode edges, the validation split and the demonstration budgets."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from equivdp3.data import NotEnoughEpisodes, WindowDataset, make_split, window_indices
+
+
+def test_windows_pad_by_repeating_edge_frames():
+    ends = np.array([10, 13])  # episodes of 10 and 3 frames
+    idx = window_indices(ends, horizon=16, pad_before=1, pad_after=7)
+    # episode 0: starts -1 .. 10 - 16 + 7 = 1 -> 3 windows; episode 1: -1 .. -6 -> none
+    assert idx.shape == (3, 16)
+    np.testing.assert_array_equal(idx[0], [0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 9, 9, 9])
+    np.testing.assert_array_equal(idx[2], [1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 9, 9, 9, 9, 9])
+    idx = window_indices(np.array([20, 40]), horizon=16, pad_before=1, pad_after=7)
+    assert len(idx) == 2 * (20 - 16 + 1 + 7 + 1)
+    assert idx.min() == 0 and idx.max() == 39
+    assert ((idx < 20).all(axis=1) | (idx >= 20).all(axis=1)).all()  # never span episodes
+    # each step up to L - T_act is the current observation (window step 1) of one window
+    assert sorted(idx[:, 1].tolist()) == list(range(0, 13)) + list(range(20, 33))
+
+
+def test_window_dataset_batches():
+    t = 20
+    arrays = {
+        "point_cloud": np.arange(t, dtype=np.float32)[:, None, None] * np.ones((1, 8, 3)),
+        "state": np.arange(t, dtype=np.float32)[:, None] * np.ones((1, 5)),
+        "action": np.arange(t, dtype=np.float32)[:, None] * np.ones((1, 4)),
+    }
+    ds = WindowDataset(arrays, np.array([t]), horizon=16, n_obs_steps=2, n_action_steps=8)
+    batch = ds.batch(np.array([0, 3]))
+    assert batch["point_cloud"].shape == (2, 2, 8, 3)
+    assert batch["state"].shape == (2, 2, 5) and batch["action"].shape == (2, 16, 4)
+    assert batch["state"][0, :, 0].tolist() == [0.0, 0.0]  # padded with the first frame
+    assert batch["action"][1, :, 0].tolist() == list(range(2, 18))
+
+
+def test_split_and_budgets():
+    s5 = make_split(200, 5, seed=42)
+    s10 = make_split(200, 10, seed=42)
+    assert len(s5.val) == 20 and len(s5.train) == 180
+    assert not set(s5.val) & set(s5.train)
+    assert set(s5.budget) <= set(s5.train) and len(s5.budget) == 5
+    assert s5.train == s10.train  # the same split for every budget
+    assert not set(s5.budget) <= set(s10.budget)  # drawn separately, not nested
+    assert make_split(200, 5, seed=42) == s5  # deterministic, independent of anything else
+    assert make_split(200, 5, seed=1).budget != s5.budget
+    assert make_split(200, None).budget == s5.train
+    with pytest.raises(NotEnoughEpisodes, match="n_demo=19"):
+        make_split(20, 19)

@@ -1,0 +1,194 @@
+"""The DP3 planner: sizes, conditioning, the policy API, save/load, the fast path."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from equivdp3 import encoders
+from equivdp3.policy import (
+    CheckpointMismatch,
+    DP3Planner,
+    InvalidObservation,
+    PolicyConfigError,
+    preset,
+)
+from equivdp3.policy.fast import GemmConv1d, inference_copy
+from equivdp3.policy.normalizer import MinMaxNormalizer
+from equivdp3.policy.unet import ConditionalUnet1D
+
+TINY = dict(down_dims=(16, 32, 64), step_embed_dim=16, state_dim=5, action_dim=4, num_points=32)
+
+
+def tiny(encoder="pointnet", **kw):
+    return DP3Planner(preset("cpu", encoder=encoder, **{**TINY, **kw}), seed=0)
+
+
+def obs(rng, n=32, s=5):
+    return {"point_cloud": rng.normal(size=(n, 3)), "state": rng.normal(size=(s,))}
+
+
+def test_paper_unet_size_matches_dp3():
+    cfg = preset("paper")
+    with torch.device("meta"):
+        unet = ConditionalUnet1D(
+            cfg.action_dim,
+            2 * (128 + 64),
+            cfg.down_dims,
+            cfg.kernel_size,
+            cfg.n_groups,
+            cfg.step_embed_dim,
+        )
+    n = sum(p.numel() for p in unet.parameters())
+    assert abs(n - 262.88e6) / 262.88e6 < 0.02, n
+    assert not any(isinstance(m, torch.nn.modules.batchnorm._BatchNorm) for m in unet.modules())
+
+
+@pytest.mark.parametrize("name", encoders.available())
+def test_every_encoder_plugs_in(name):
+    torch.manual_seed(0)
+    planner = tiny(name)
+    latent = planner.encoder.latent_dim
+    assert planner.cond_dim == 2 * (latent + 64)
+    batch = {
+        "point_cloud": torch.randn(3, 2, 32, 3),
+        "state": torch.randn(3, 2, 5),
+        "action": torch.randn(3, 16, 4),
+    }
+    planner.fit_normalizers(batch["action"], batch["state"])
+    loss = planner.compute_loss(batch, generator=torch.Generator().manual_seed(0))
+    loss.backward()
+    assert torch.isfinite(loss)
+    chunk = planner.predict_action_chunk([obs(np.random.default_rng(0))] * 2)
+    assert chunk.shape == (8, 4) and np.isfinite(chunk).all()
+
+
+def test_blind_and_paper_conditioning_widths():
+    assert tiny("blind").cond_dim == 128
+    if "pointnet_aug" in encoders.available():
+        assert tiny("pointnet_aug").encoder.group == 2  # T_obs clouds share a rotation
+
+
+def test_policy_api_queues_and_determinism():
+    rng = np.random.default_rng(0)
+    planner = tiny()
+    history = [obs(rng), obs(rng)]
+    a = planner.predict_action_chunk(history, generator=torch.Generator().manual_seed(3))
+    b = planner.predict_action_chunk(history, generator=torch.Generator().manual_seed(3))
+    c = planner.predict_action_chunk(history, generator=torch.Generator().manual_seed(4))
+    np.testing.assert_array_equal(a, b)
+    assert not np.allclose(a, c)
+    assert planner.n_obs_steps == 2 and planner.n_action_steps == 8
+
+    planner.reset(seed=7)
+    stream = [obs(rng) for _ in range(9)]
+    actions = [planner.select_action(o) for o in stream]
+    assert all(x.shape == (4,) for x in actions)
+    planner.reset(seed=7)  # the same seed replays the same plans
+    first = planner.predict_action_chunk([stream[0], stream[0]])
+    second = planner.predict_action_chunk(stream[7:9])
+    np.testing.assert_allclose(np.stack(actions[:8]), first, atol=1e-6)
+    np.testing.assert_allclose(actions[8], second[0], atol=1e-6)
+
+
+def test_bad_observations_raise_named_errors():
+    rng = np.random.default_rng(0)
+    planner = tiny()
+    bad = obs(rng)
+    bad["point_cloud"][3, 1] = np.nan
+    with pytest.raises(encoders.InvalidPointCloud, match="non-finite"):
+        planner.predict_action_chunk([obs(rng), bad])
+    with pytest.raises(encoders.InvalidPointCloud):
+        planner.predict_action_chunk([{**obs(rng), "point_cloud": np.zeros((32, 6))}] * 2)
+    with pytest.raises(InvalidObservation, match="state has shape"):
+        planner.predict_action_chunk([{**obs(rng), "state": np.zeros(7)}] * 2)
+    with pytest.raises(InvalidObservation, match="NaN"):
+        planner.predict_action_chunk([{**obs(rng), "state": np.full(5, np.nan)}] * 2)
+    with pytest.raises(InvalidObservation, match="last 2 observations"):
+        planner.predict_action_chunk([obs(rng)])
+
+
+def test_save_load_round_trip_and_mismatches(tmp_path):
+    rng = np.random.default_rng(0)
+    planner = tiny()
+    planner.fit_normalizers(torch.randn(50, 4) * 3, torch.randn(50, 5))
+    planner.save_pretrained(tmp_path / "p")
+    loaded = DP3Planner.from_pretrained(tmp_path / "p", expect={"encoder": "pointnet"})
+    for k, v in planner.state_dict().items():
+        torch.testing.assert_close(loaded.state_dict()[k], v, rtol=0, atol=0)
+    history = [obs(rng), obs(rng)]
+    g = torch.Generator
+    np.testing.assert_array_equal(
+        planner.predict_action_chunk(history, generator=g().manual_seed(1)),
+        loaded.predict_action_chunk(history, generator=g().manual_seed(1)),
+    )
+    with pytest.raises(CheckpointMismatch, match="encoder='pointnet', expected 'equivdp3'"):
+        DP3Planner.from_pretrained(tmp_path / "p", expect={"encoder": "equivdp3"})
+    # a config that builds other shapes than the tensors hold
+    meta = json.loads((tmp_path / "p" / "config.json").read_text())
+    meta["planner"]["down_dims"] = [16, 32, 128]
+    (tmp_path / "p" / "config.json").write_text(json.dumps(meta))
+    with pytest.raises(CheckpointMismatch, match="shape mismatches"):
+        DP3Planner.from_pretrained(tmp_path / "p")
+    meta["planner"]["down_dims"] = [16, 32, 64]
+    meta["planner"]["encoder"] = "blind"
+    meta.pop("encoder_class")
+    (tmp_path / "p" / "config.json").write_text(json.dumps(meta))
+    with pytest.raises(CheckpointMismatch, match="unexpected tensors.*encoder"):
+        DP3Planner.from_pretrained(tmp_path / "p")
+    meta["planner"]["from_the_future"] = 1
+    (tmp_path / "p" / "config.json").write_text(json.dumps(meta))
+    with pytest.raises(CheckpointMismatch, match="from_the_future"):
+        DP3Planner.from_pretrained(tmp_path / "p")
+    with pytest.raises(CheckpointMismatch, match="missing"):
+        DP3Planner.from_pretrained(tmp_path / "nothing")
+
+
+def test_normalizer_maps_range_and_survives_constant_dims():
+    x = torch.tensor([[0.0, 5.0, 2.0], [10.0, 5.0, 4.0], [5.0, 5.0, 3.0]])
+    norm = MinMaxNormalizer(3).fit(x)
+    y = norm.normalize(x)
+    assert torch.isfinite(y).all()
+    torch.testing.assert_close(y[:, 0], torch.tensor([-1.0, 1.0, 0.0]))
+    torch.testing.assert_close(y[:, 1], torch.zeros(3))
+    torch.testing.assert_close(norm.unnormalize(y), x)
+
+
+def test_gemm_conv_matches_conv1d():
+    torch.manual_seed(0)
+    for conv in (torch.nn.Conv1d(16, 24, 5, padding=2), torch.nn.Conv1d(16, 16, 3, 2, 1)):
+        x = torch.randn(3, 16, 8)
+        torch.testing.assert_close(
+            GemmConv1d(conv, torch.float32)(x), conv(x), rtol=1e-5, atol=1e-5
+        )
+
+
+def test_fast_path_matches_fp32_within_tolerance():
+    torch.manual_seed(0)
+    planner = tiny()
+    history = [obs(np.random.default_rng(1)), obs(np.random.default_rng(2))]
+    g = torch.Generator
+    ref = planner.predict_action_chunk(history, generator=g().manual_seed(5))
+    assert planner.set_inference("bf16") == "bf16"
+    fast = planner.predict_action_chunk(history, generator=g().manual_seed(5))
+    assert np.abs(fast - ref).max() < 0.05  # normalised actions span [-1, 1]
+    net = inference_copy(planner.unet)
+    assert all(p.dtype == torch.bfloat16 for p in net.parameters())
+    assert planner.set_inference("auto") == "fp32"  # small U-Nets are overhead-bound
+    np.testing.assert_array_equal(
+        planner.predict_action_chunk(history, generator=g().manual_seed(5)), ref
+    )
+
+
+def test_config_validation_names_the_field():
+    with pytest.raises(PolicyConfigError, match="horizon"):
+        preset("cpu", horizon=6)
+    with pytest.raises(PolicyConfigError, match="cloud_normalisation"):
+        preset("cpu", cloud_normalisation="per_axis")
+    with pytest.raises(PolicyConfigError, match="unknown preset"):
+        preset("gpu")
+    with pytest.raises(PolicyConfigError, match="n_groups"):
+        preset("cpu", down_dims=(12, 24, 48))

@@ -1,0 +1,110 @@
+"""Training runs: exact resume, seeding, the run directory, refusals and bad datasets."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import zarr
+from safetensors.torch import load_file
+from synthetic import make_shapes_dataset
+
+from equivdp3.data import DatasetError, NotEnoughEpisodes
+from equivdp3.io import read_jsonl
+from equivdp3.policy import DP3Planner
+from equivdp3.train import ResumeMismatch, RunExists, make_config, train
+
+TINY = {"down_dims": (16, 32, 64), "step_embed_dim": 16}
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    return make_shapes_dataset(tmp_path_factory.mktemp("d") / "shapes.zarr", n_episodes=10)
+
+
+def config(dataset, out, **kw):
+    fields = dict(
+        encoder="pointnet_aug",  # its rotations draw from the global RNG: resume must restore it
+        preset="cpu",
+        epochs=3,
+        batch_size=8,
+        warmup_steps=2,
+        n_demo=6,
+        checkpoint_every=1,
+        deterministic=True,
+        policy_overrides=TINY,
+    )
+    fields.update(kw)
+    return make_config(dataset, out, **fields)
+
+
+def weights(run):
+    return load_file(str(run / "policy" / "model.safetensors"))
+
+
+def test_interrupted_and_resumed_run_equals_uninterrupted(dataset, tmp_path):
+    full = train(config(dataset, tmp_path / "full"), progress=False)
+    part = tmp_path / "part"
+    train(config(dataset, part), progress=False, stop_after_epochs=1)
+    assert not (part / "policy").exists()
+    with pytest.raises(RunExists, match="unfinished"):
+        train(config(dataset, part), progress=False)
+    train(config(dataset, part), progress=False, resume=True)
+    a, b = weights(full), weights(part)
+    assert a.keys() == b.keys()
+    for k in a:
+        np.testing.assert_allclose(b[k].numpy(), a[k].numpy(), rtol=0, atol=1e-6, err_msg=k)
+    log_a, log_b = read_jsonl(full / "train_log.jsonl"), read_jsonl(part / "train_log.jsonl")
+    assert [r["epoch"] for r in log_b] == [1, 2, 3]
+    for ra, rb in zip(log_a, log_b, strict=True):
+        assert ra["train_loss"] == pytest.approx(rb["train_loss"], abs=1e-6)
+    # another seed gives other weights
+    other = train(config(dataset, tmp_path / "other", seed=1, epochs=1), progress=False)
+    assert not np.allclose(weights(other)["unet.head.1.bias"], a["unet.head.1.bias"])
+
+
+def test_run_directory_contract(dataset, tmp_path):
+    run = train(config(dataset, tmp_path / "run", epochs=2, encoder="pointnet"), progress=False)
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["task"] == "synthetic_shapes" and cfg["encoder"] == "pointnet"
+    assert cfg["n_demo"] == 6 and cfg["seed"] == 42 and cfg["preset"] == "cpu"
+    assert isinstance(cfg["encoder_parameters"], int) and cfg["encoder_parameters"] > 0
+    assert cfg["policy"]["state_dim"] == 6 and cfg["policy"]["action_dim"] == 4  # from data
+    assert cfg["policy"]["num_points"] == 64 and cfg["train"]["lr"] == 1e-4
+    split = json.loads((run / "split.json").read_text())
+    assert len(split["budget"]) == 6 and len(split["val"]) == 1
+    assert set(split["budget"]) <= set(split["train"])
+    log = read_jsonl(run / "train_log.jsonl")
+    assert [r["epoch"] for r in log] == [1, 2] and all(r["val_loss"] > 0 for r in log)
+    assert (run / "loss_curve.png").read_bytes()[:4] == b"\x89PNG"
+    policy = DP3Planner.from_pretrained(run / "policy", expect={"encoder": "pointnet"})
+    assert policy.state_normalizer.fitted
+    # a finished run is neither overwritten nor silently re-used with another config
+    with pytest.raises(RunExists, match="finished"):
+        train(config(dataset, run, epochs=2, encoder="pointnet"), progress=False)
+    with pytest.raises(ResumeMismatch, match="lr"):
+        train(config(dataset, run, epochs=2, encoder="pointnet", lr=1e-3), resume=True)
+    assert train(config(dataset, run, epochs=2, encoder="pointnet"), resume=True) == run
+    train(config(dataset, run, epochs=1, encoder="blind"), progress=False, force=True)
+    assert json.loads((run / "config.json").read_text())["encoder"] == "blind"
+    assert len(read_jsonl(run / "train_log.jsonl")) == 1
+
+
+def test_bad_datasets_fail_before_training(dataset, tmp_path):
+    with pytest.raises(NotEnoughEpisodes, match="n_demo=12"):
+        train(config(dataset, tmp_path / "a", n_demo=12), progress=False)
+    assert not (tmp_path / "a").exists()
+    root = zarr.open_group(str(dataset), mode="r")
+    bad = tmp_path / "bad.zarr"
+    copy = zarr.open_group(str(bad), mode="w")
+    for name in ("data/point_cloud", "data/state", "data/action", "meta/episode_ends"):
+        copy.create_array(name, data=root[name][:])
+    copy.attrs.update(root.attrs.asdict())
+    copy["data/state"][5, 2] = np.nan
+    with pytest.raises(DatasetError, match="data/state.*NaN"):
+        train(config(bad, tmp_path / "b", n_demo=None, val_fraction=0.0), progress=False)
+    del copy["data/action"]
+    with pytest.raises(DatasetError, match="data/action: missing"):
+        train(config(bad, tmp_path / "c"), progress=False)
+    assert not (tmp_path / "b").exists() and not (tmp_path / "c").exists()
