@@ -68,3 +68,21 @@ def test_unreachable_and_nan_targets_stay_finite(ik):
         q_after = ik.solve(nan, nan)
     assert np.isfinite(q_after).all()
     np.testing.assert_allclose(q_after, g1.DEFAULT_POSE[g1.ARMS], atol=1e-3)
+
+
+def test_direct_backend_matches_pink():
+    """The directly assembled QP gives pink's step (facts.md 10: keep pink as the reference)."""
+    pink_ik = ik_mod.ArmIK()
+    direct = ik_mod.ArmIK(ik_mod.ArmIKConfig(backend="direct"))
+    rng = np.random.default_rng(2)
+    for trial in range(6):
+        q0 = g1.DEFAULT_POSE[g1.ARMS] + rng.normal(0, 0.3, 14)
+        left, right = pink_ik.forward(g1.DEFAULT_POSE[g1.ARMS] + rng.normal(0, 0.5, 14))
+        if trial % 2:
+            left = tf.make_T([1.5, 0.2, 0.3], np.eye(3))  # unreachable: bounds active
+        pink_ik.reset(q0)
+        direct.reset(q0)
+        for _ in range(5):
+            np.testing.assert_allclose(
+                direct.solve(left, right), pink_ik.solve(left, right), atol=1e-9
+            )

@@ -136,8 +136,7 @@ class SegmentExpert:
             tf.T_to_pose(pelvis_T_world @ priv["world_T_right_wrist"]),
         )
 
-    def _next_command(self) -> np.ndarray:
-        priv = self.env.privileged()
+    def _next_command(self, priv: dict[str, Any]) -> np.ndarray:
         if self.segments is None:
             self.segments = self.plan(priv)
         if self.done:  # after the plan: hold the last targets
@@ -163,7 +162,8 @@ class SegmentExpert:
 
     def predict_action_chunk(self, obs_history: list[dict]) -> np.ndarray:
         """The next ``n_action_steps`` commands (n, 23); reads env.privileged(), not obs."""
-        return np.stack([self._next_command() for _ in range(self.n_action_steps)])
+        priv = self.env.privileged()  # once per chunk, as a planner sees one observation
+        return np.stack([self._next_command(priv) for _ in range(self.n_action_steps)])
 
     def select_action(self, obs: dict) -> np.ndarray:
         if not self._queue:

@@ -33,11 +33,24 @@ class ArmIKConfig:
     solver: str = "daqp"
     dt: float = 0.02  # one solve per 50 Hz control step
     lm_damping: float = 1e-6
+    config_limit_gain: float = 0.5  # pink's ConfigurationLimit default
+    # "pink": pink.solve_ik (the reference). "direct": the same QP assembled here with
+    # pinocchio and solved by DAQP without pink's per-call set-up (facts.md 10); a test
+    # checks both give the same step.
+    backend: str = "pink"
 
     def __post_init__(self) -> None:
         for name in ("position_cost", "orientation_cost", "posture_cost", "dt"):
             if not getattr(self, name) > 0:
                 raise RobotConfigError(f"ArmIKConfig.{name} must be > 0, got {getattr(self, name)}")
+        if self.backend not in ("pink", "direct"):
+            raise RobotConfigError(
+                f"ArmIKConfig.backend must be 'pink' or 'direct', got {self.backend!r}"
+            )
+        if not 0 < self.config_limit_gain <= 1:
+            raise RobotConfigError(
+                f"ArmIKConfig.config_limit_gain must be in (0, 1], got {self.config_limit_gain}"
+            )
         if self.solver not in ("daqp", "proxqp", "osqp", "quadprog"):
             raise RobotConfigError(
                 f"ArmIKConfig.solver must be a qpsolvers name (daqp, proxqp, ...), "
@@ -99,9 +112,17 @@ class ArmIK:
         )
         self._posture = pink.tasks.PostureTask(cost=c.posture_cost)
         self._limits = [
-            pink.limits.ConfigurationLimit(self.model),
+            pink.limits.ConfigurationLimit(self.model, c.config_limit_gain),
             pink.limits.VelocityLimit(self.model),
         ]
+        self._frame_ids = [
+            self.model.getFrameId(f) for f in (g1.LEFT_WRIST_BODY, g1.RIGHT_WRIST_BODY)
+        ]
+        self._weight = np.array([c.position_cost] * 3 + [c.orientation_cost] * 3)
+        self._dq_max = c.dt * self.model.velocityLimit.copy()
+        self._eye = np.eye(self.model.nv)
+        self._no_rows = np.zeros((0, self.model.nv))
+        self._sense = np.zeros(self.model.nv, dtype=np.intc)
         self._lower = self.model.lowerPositionLimit.copy()
         self._upper = self.model.upperPositionLimit.copy()
         # pelvis_T_torso of the IK model (waist locked at zero)
@@ -161,6 +182,11 @@ class ArmIK:
                     continue
                 task.set_target(pin.SE3(rot, target[:3, 3].copy()))
         conf = self._configuration
+        if self.config.backend == "direct":
+            v = self._solve_direct()
+            if v is None:
+                return self.q
+            return self._integrate(v)
         try:
             v = self._pink.solve_ik(
                 conf,
@@ -172,10 +198,61 @@ class ArmIK:
             )
         except Exception:  # noqa: BLE001 - an infeasible QP keeps the last pose (documented)
             return self.q
+        return self._integrate(v)
+
+    def _integrate(self, v: np.ndarray) -> np.ndarray:
         if not np.isfinite(v).all():
             return self.q
+        conf = self._configuration
         q_new = np.clip(
-            pin.integrate(self.model, conf.q, v * self.config.dt), self._lower, self._upper
+            self._pin.integrate(self.model, conf.q, v * self.config.dt), self._lower, self._upper
         )
         conf.update(q_new)
         return self.q
+
+    def _solve_direct(self) -> np.ndarray | None:
+        """pink's QP, assembled directly (all arm joints are revolute, so q (-) q' = q - q').
+
+        Frame task (pink.tasks.FrameTask), with W = diag(position, orientation costs):
+        ``e = log6(T_b^-1 T_t)``, ``J = -Jlog6(T_t^-1 T_b) J_b`` (body Jacobian),
+        ``H += (W J)^T (W J) + mu I``, ``c += (W e)^T (W J)`` with ``mu = lm (W e).(W e)``.
+        Posture task: ``e = q - q_post``, ``J = I``. Bounds (ConfigurationLimit and
+        VelocityLimit): ``max(g (q_min - q), -v_max dt) <= dq <= min(g (q_max - q), v_max dt)``.
+        """
+        import daqp
+
+        pin = self._pin
+        conf = self._configuration
+        model, data = conf.model, conf.data
+        q = conf.q
+        n = model.nv
+        eye = self._eye
+        hessian = 1e-12 * eye  # pink's default Tikhonov damping
+        linear = np.zeros(n)
+        for task, fid in zip((self._left, self._right), self._frame_ids, strict=True):
+            world_T_frame = data.oMf[fid]
+            target = task.transform_target_to_world
+            error = pin.log(world_T_frame.actInv(target)).vector
+            jac = -pin.Jlog6(target.actInv(world_T_frame)) @ pin.getFrameJacobian(
+                model, data, fid, pin.ReferenceFrame.LOCAL
+            )
+            wj = self._weight[:, None] * jac
+            we = -task.gain * self._weight * error
+            hessian += wj.T @ wj + (task.lm_damping * (we @ we)) * eye
+            linear -= we @ wj
+        w_post = self.config.posture_cost
+        we = -self._posture.gain * w_post * (q - self._posture.target_q)
+        hessian += (w_post * w_post) * eye
+        linear -= we * w_post
+        gain = self.config.config_limit_gain
+        upper = np.minimum(gain * (self._upper - q), self._dq_max)
+        lower = np.maximum(gain * (self._lower - q), -self._dq_max)
+        try:
+            dq, _, exitflag, _ = daqp.solve(
+                hessian, linear, self._no_rows, upper, lower, self._sense
+            )
+        except Exception:  # noqa: BLE001 - keep the last pose (documented)
+            return None
+        if exitflag < 1:
+            return None
+        return np.asarray(dq) / self.config.dt

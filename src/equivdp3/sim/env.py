@@ -27,6 +27,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from equivdp3.robot import g1
+from equivdp3.robot.ik import ArmIKConfig
 from equivdp3.sim import transforms as tf
 from equivdp3.sim.conditions import ConditionConfig, EpisodeConditions, sample_conditions
 from equivdp3.sim.exceptions import CameraUnavailable, EpisodeNotStarted, InvalidConfig, SimError
@@ -56,6 +57,7 @@ class EnvConfig:
     max_steps: int = 600
     fixed_base: bool = True
     contact: ContactConfig = field(default_factory=ContactConfig)
+    ik: ArmIKConfig = field(default_factory=ArmIKConfig)
     conditions: ConditionConfig = field(default_factory=ConditionConfig)
     # clip box for the wrist targets, pelvis frame (metres)
     wrist_low: tuple[float, float, float] = (-0.3, -0.8, -0.6)
@@ -87,6 +89,14 @@ class TaskStatus:
     success: bool = False
     failure_reason: str | None = None
     reached: tuple[str, ...] = ()  # subgoals reached at this step (first time is recorded)
+
+
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """A contiguous index array as a slice (views instead of copies in the step loop)."""
+    idx = np.asarray(idx)
+    if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
+        return slice(int(idx[0]), int(idx[0]) + idx.size)
+    return idx
 
 
 def _body_T(data, body_id: int) -> np.ndarray:
@@ -151,15 +161,15 @@ class G1Env:
         self._qadr = np.array([m.jnt_qposadr[j] for j in joint_ids])
         self._dadr = np.array([m.jnt_dofadr[j] for j in joint_ids])
         self._act = np.array([m.actuator(n).id for n in g1.JOINTS])
-        self._tq_q = self._qadr[g1.TORQUE_JOINTS]
-        self._tq_d = self._dadr[g1.TORQUE_JOINTS]
-        self._tq_act = self._act[g1.TORQUE_JOINTS]
-        self._arm_q = self._qadr[g1.ARMS]
-        self._arm_d = self._dadr[g1.ARMS]
+        self._tq_q = _as_slice(self._qadr[g1.TORQUE_JOINTS])
+        self._tq_d = _as_slice(self._dadr[g1.TORQUE_JOINTS])
+        self._tq_act = _as_slice(self._act[g1.TORQUE_JOINTS])
+        self._arm_q = _as_slice(self._qadr[g1.ARMS])
+        self._arm_d = _as_slice(self._dadr[g1.ARMS])
+        self._arm_act = _as_slice(self._act[g1.ARMS])
         # gravity feed-forward: the arms always; the legs and waist too on a fixed base, where
         # no leg policy corrects their sag (waist pitch sags 0.3 rad on the PD gains alone)
-        self._ff_d = self._arm_d if not config.fixed_base else self._dadr
-        self._arm_act = self._act[g1.ARMS]
+        self._ff_d = self._arm_d if not config.fixed_base else _as_slice(self._dadr)
         kp, kd = g1.KP[g1.TORQUE_JOINTS].copy(), g1.KD[g1.TORQUE_JOINTS].copy()
         if config.waist_gains is not None:
             kp[g1.WAIST], kd[g1.WAIST] = config.waist_gains
@@ -174,13 +184,14 @@ class G1Env:
         self._base_qadr = None
         if self._free_base:
             self._base_qadr = m.jnt_qposadr[m.joint(g1.PELVIS_FREEJOINT).id]
-        self.ik = ArmIK()
+        self.ik = ArmIK(config.ik)
         self._initial_q = np.asarray(self.initial_pose(), dtype=np.float64)
         self._wrist_low = np.array(config.wrist_low)
         self._wrist_high = np.array(config.wrist_high)
         self._vel_lim = np.array(config.base_vel_limits)
         self._waist_lim = g1.WAIST_RPY_LIMITS
         self._state_buf = np.empty(STATE_DIM)
+        self._pelvis_T_torso = np.eye(4)
         self._q_inv = np.empty(4)
         self._q_tmp = np.empty(4)
         self._camera = None
@@ -295,16 +306,18 @@ class G1Env:
     def _apply(self, cmd: np.ndarray) -> None:
         mj = self._mj
         m, d = self.model, self.data
-        world_T_pelvis = _body_T(d, self._pelvis)
-        pelvis_T_torso = tf.inv_T(world_T_pelvis) @ _body_T(d, self._torso)
+        world_R_pelvis = d.xmat[self._pelvis].reshape(3, 3)
+        pelvis_T_torso = self._pelvis_T_torso
+        pelvis_T_torso[:3, :3] = world_R_pelvis.T @ d.xmat[self._torso].reshape(3, 3)
+        pelvis_T_torso[:3, 3] = (d.xpos[self._torso] - d.xpos[self._pelvis]) @ world_R_pelvis
         ik_T_pelvis = self.ik.pelvis_T_torso @ tf.inv_T(pelvis_T_torso)
-        targets = []
-        for pos, quat in (
-            (C.LEFT_WRIST_POS, C.LEFT_WRIST_QUAT),
-            (C.RIGHT_WRIST_POS, C.RIGHT_WRIST_QUAT),
-        ):
-            targets.append(ik_T_pelvis @ tf.make_T(cmd[pos], tf.quat_to_mat(cmd[quat])))
-        d.ctrl[self._arm_act] = self.ik.solve(*targets)
+        left = ik_T_pelvis @ tf.make_T(
+            cmd[C.LEFT_WRIST_POS], tf.quat_to_mat(cmd[C.LEFT_WRIST_QUAT])
+        )
+        right = ik_T_pelvis @ tf.make_T(
+            cmd[C.RIGHT_WRIST_POS], tf.quat_to_mat(cmd[C.RIGHT_WRIST_QUAT])
+        )
+        d.ctrl[self._arm_act] = self.ik.solve(left, right)
 
         roll, pitch, yaw = cmd[C.TORSO_RPY]
         q_target = self._q_target

@@ -213,6 +213,10 @@ def make_pick_place(condition: str = "id", **options) -> PickPlaceEnv:
 
     env_fields = {f.name for f in dataclasses.fields(EnvConfig)}
     env_options = {k: options.pop(k) for k in list(options) if k in env_fields}
+    if isinstance(env_options.get("ik"), str):  # a backend name: "pink" or "direct"
+        from equivdp3.robot.ik import ArmIKConfig
+
+        env_options["ik"] = ArmIKConfig(backend=env_options["ik"])
     if isinstance(env_options.get("contact"), str):
         env_options["contact"] = scene.ContactConfig.preset(env_options["contact"])
     known = {f.name for f in dataclasses.fields(PickPlaceConfig)}
