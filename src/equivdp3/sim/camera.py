@@ -217,10 +217,6 @@ class EgocentricCamera:
         self._geomgroup = np.zeros(6, dtype=np.uint8)
         self._geomgroup[list(cfg.geomgroups)] = 1
         self._hidden_group = int(np.flatnonzero(self._geomgroup == 0)[0])
-        seen = self._geomgroup[model.geom_group] == 1
-        self._cull_candidates = np.flatnonzero(seen)  # geoms the rays could hit at all
-        aabb = model.geom_aabb[self._cull_candidates]  # local frame: centre (3), half size (3)
-        self._aabb_centre, self._aabb_half = aabb[:, :3].copy(), aabb[:, 3:].copy()
         n = cfg.width * cfg.height
         self._geom_id = np.empty(n, dtype=np.int32)
         self._dist = np.empty(n, dtype=np.float64)
@@ -313,14 +309,14 @@ class EgocentricCamera:
         box around the crop box and the camera, in the crop frame f (origin world_p_frame,
         axes world_R_frame). For a geom with local box (centre c, half size h) and world pose
         (p, R): centre_f = f_R_world (p + R c - world_p_frame), half_f = |f_R_world R| h."""
-        ids = self._cull_candidates
+        # read from the model on every call, so edits to it (sizes, groups) are honoured
+        ids = np.flatnonzero(self._geomgroup[self.model.geom_group] == 1)
+        aabb = self.model.geom_aabb[ids]  # local frame: centre (3), half size (3)
         world_R_geom = data.geom_xmat[ids].reshape(-1, 3, 3)
-        centre_world = data.geom_xpos[ids] + np.einsum(
-            "nij,nj->ni", world_R_geom, self._aabb_centre
-        )
+        centre_world = data.geom_xpos[ids] + np.einsum("nij,nj->ni", world_R_geom, aabb[:, :3])
         centre_f = (centre_world - world_p_frame) @ world_R_frame
         frame_R_geom = np.einsum("ji,njk->nik", world_R_frame, world_R_geom)
-        half_f = np.einsum("nik,nk->ni", np.abs(frame_R_geom), self._aabb_half)
+        half_f = np.einsum("nik,nk->ni", np.abs(frame_R_geom), aabb[:, 3:])
         camera_f = (self.world_T_camera(data)[:3, 3] - world_p_frame) @ world_R_frame
         lo = np.minimum(self._crop_min, camera_f) - CULL_MARGIN
         hi = np.maximum(self._crop_max, camera_f) + CULL_MARGIN
