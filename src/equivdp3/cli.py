@@ -267,5 +267,51 @@ def record_cmd(
     typer.echo("\n".join(summary.lines()))
 
 
+@app.command("train")
+def train_cmd(
+    dataset: Annotated[str, typer.Option(help="DP3-layout zarr store (format 2 or 3).")],
+    encoder: Annotated[str, typer.Option(help="Encoder name (see `equivdp3 encoders`).")],
+    out: Annotated[str, typer.Option(help="The run directory itself.")],
+    n_demo: Annotated[
+        int | None, typer.Option(help="Budget: demos drawn from the 90% training split.")
+    ] = None,
+    preset: Annotated[str, typer.Option(help="paper or cpu (planner and optimiser).")] = "cpu",
+    epochs: Annotated[int, typer.Option(help="Training epochs (the paper's unit).")] = 100,
+    seed: Annotated[int, typer.Option(help="Seed for weights, noise and data order.")] = 42,
+    device: Annotated[str, typer.Option(help="auto, cpu, cuda, cuda:1, ...")] = "auto",
+    max_steps: Annotated[
+        int | None, typer.Option(help="Optional cap on gradient steps (schedule follows it).")
+    ] = None,
+    threads: Annotated[int | None, typer.Option(help="torch CPU threads for the run.")] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            help="Override any field: policy.<field>=JSON or <train field>=JSON, repeatable, "
+            "e.g. --set policy.down_dims=[64,128,256] --set batch_size=32.",
+        ),
+    ] = None,
+    resume: Annotated[bool, typer.Option(help="Continue the run in --out.")] = False,
+    force: Annotated[bool, typer.Option(help="Start over, replacing a run in --out.")] = False,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar per epoch.")] = True,
+) -> None:
+    """Train the DP3 planner by behaviour cloning (EMA, exact --resume): run dir + policy/."""
+    from equivdp3.train import make_config, parse_overrides, train
+
+    policy_overrides, overrides = parse_overrides(set_ or [])
+    fields = dict(n_demo=n_demo, epochs=epochs, seed=seed, device=device, max_steps=max_steps)
+    fields.update(num_threads=threads, **overrides)
+    cfg = make_config(
+        dataset,
+        out,
+        encoder=encoder,
+        preset=preset,
+        policy_overrides=policy_overrides,
+        **fields,
+    )
+    run = train(cfg, resume=resume, force=force, progress=progress)
+    typer.echo(f"policy: {run / 'policy'}")
+
+
 if __name__ == "__main__":  # pragma: no cover
     app()

@@ -1,6 +1,6 @@
 """Behaviour-cloning training of the DP3 planner with exact resume."""
 
-from equivdp3.train.config import TRAIN_PRESETS, TrainConfig, make_config
+from equivdp3.train.config import TRAIN_PRESETS, TrainConfig, make_config, parse_overrides
 from equivdp3.train.exceptions import ResumeMismatch, RunExists, TrainConfigError
 from equivdp3.train.loop import train
 
@@ -8,6 +8,7 @@ __all__ = [
     "TRAIN_PRESETS",
     "TrainConfig",
     "make_config",
+    "parse_overrides",
     "ResumeMismatch",
     "RunExists",
     "TrainConfigError",

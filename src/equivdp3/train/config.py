@@ -9,6 +9,7 @@ warm-up. The planner config (``policy``) is nested; any field of either can be o
 from __future__ import annotations
 
 import dataclasses
+import json
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -40,6 +41,7 @@ class TrainConfig:
     max_val_windows: int = 512  # validation windows evaluated per epoch (fixed subset)
     device: str = "auto"
     deterministic: bool = False  # torch.use_deterministic_algorithms during the run
+    num_threads: int | None = None  # torch CPU threads during the run (None: unchanged)
     policy: PlannerConfig = field(default_factory=PlannerConfig)
 
     def __post_init__(self) -> None:
@@ -59,6 +61,7 @@ class TrainConfig:
             "val_fraction": 0 <= self.val_fraction < 1,
             "n_demo": self.n_demo is None or self.n_demo >= 1,
             "max_steps": self.max_steps is None or self.max_steps >= 1,
+            "num_threads": self.num_threads is None or self.num_threads >= 1,
         }
         for name, ok in checks.items():
             if not ok:
@@ -104,3 +107,36 @@ def make_config(
     return TrainConfig(
         dataset=str(dataset), out=str(out), encoder=encoder, preset=preset, policy=policy, **fields
     )
+
+
+def parse_overrides(items: list[str]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``["policy.down_dims=[64,128,256]", "lr=3e-4"]`` -> (policy overrides, train
+    overrides). Values are JSON where they parse as JSON, else strings."""
+    policy: dict[str, Any] = {}
+    train: dict[str, Any] = {}
+    policy_fields = {f.name for f in dataclasses.fields(PlannerConfig)}
+    train_fields = {f.name for f in dataclasses.fields(TrainConfig)} - {"policy"}
+    for item in items:
+        key, sep, raw = item.partition("=")
+        if not sep or not key:
+            raise TrainConfigError(f"override {item!r}: expected KEY=VALUE, e.g. policy.horizon=16")
+        try:
+            value = json.loads(raw)
+        except json.JSONDecodeError:
+            value = raw
+        if key.startswith("policy."):
+            name = key[len("policy.") :]
+            if name not in policy_fields:
+                raise TrainConfigError(
+                    f"override {item!r}: no planner field {name!r}; known: {sorted(policy_fields)}"
+                )
+            policy[name] = value
+        else:
+            name = key[len("train.") :] if key.startswith("train.") else key
+            if name not in train_fields:
+                raise TrainConfigError(
+                    f"override {item!r}: no train field {name!r}; known: {sorted(train_fields)}"
+                    " (planner fields take the prefix policy.)"
+                )
+            train[name] = value
+    return policy, train

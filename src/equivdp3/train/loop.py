@@ -39,7 +39,7 @@ TRAIN_ARTEFACTS = (
     "checkpoints",
     "policy",
 )
-RESUME_IGNORES = ("device",)
+RESUME_IGNORES = ("device", "num_threads")
 
 
 def resolve_device(name: str) -> torch.device:
@@ -55,14 +55,18 @@ def _epoch_order(n: int, seed: int, epoch: int) -> torch.Tensor:
 
 
 @contextlib.contextmanager
-def _deterministic(enabled: bool):
-    before = torch.are_deterministic_algorithms_enabled()
-    if enabled:
+def _torch_settings(deterministic: bool, num_threads: int | None):
+    """Deterministic algorithms and the CPU thread count for the run, restored after."""
+    before = torch.are_deterministic_algorithms_enabled(), torch.get_num_threads()
+    if deterministic:
         torch.use_deterministic_algorithms(True)
+    if num_threads is not None:
+        torch.set_num_threads(num_threads)
     try:
         yield
     finally:
-        torch.use_deterministic_algorithms(before)
+        torch.use_deterministic_algorithms(before[0])
+        torch.set_num_threads(before[1])
 
 
 def _prepare_directory(out: Path, run_config: dict, resume: bool, force: bool) -> bool:
@@ -245,7 +249,7 @@ def train(
     title = f"{ds.task} / {cfg.encoder} / n={split.n_demo} / seed {cfg.seed}"
     model.train()
     epochs_run = 0
-    with _deterministic(cfg.deterministic):
+    with _torch_settings(cfg.deterministic, cfg.num_threads):
         for epoch in range(start_epoch, cfg.epochs):
             if step >= total_steps:
                 break
