@@ -230,12 +230,16 @@ def expert_rate_cmd(
     condition: Annotated[str, typer.Option(help="Condition: id, ood or camera.")] = "id",
     episodes: Annotated[int, typer.Option(help="Number of seeded episodes.")] = 100,
     seed: Annotated[int, typer.Option(help="First seed; episodes use seed, seed+1, ...")] = 0,
+    ik: Annotated[
+        str, typer.Option(help="IK backend: pink, or direct (same QP, faster).")
+    ] = "pink",
 ) -> None:
     """Run the scripted expert over seeded episodes; print success rate, failure reasons and
     the real-time factor (clouds at the planner rate)."""
     from equivdp3.experts.rate import expert_rate
 
-    result = expert_rate(task, condition, range(seed, seed + episodes))
+    options = {} if ik == "pink" else {"ik": ik}  # pink is every task's default
+    result = expert_rate(task, condition, range(seed, seed + episodes), **options)
     typer.echo("\n".join(result.lines()))
 
 

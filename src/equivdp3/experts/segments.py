@@ -108,6 +108,7 @@ class SegmentExpert:
 
     def reset(self) -> None:
         self.segments: list[Segment] | None = None
+        self._chunk_priv: dict[str, Any] | None = None
         self._queue: deque[np.ndarray] = deque()
         self._t = 0  # commands produced so far
         self._seg = 0
@@ -136,7 +137,9 @@ class SegmentExpert:
             tf.T_to_pose(pelvis_T_world @ priv["world_T_right_wrist"]),
         )
 
-    def _next_command(self, priv: dict[str, Any]) -> np.ndarray:
+    def _next_command(self) -> np.ndarray:
+        """The next command; reads ``self._chunk_priv`` (set per chunk) or env.privileged()."""
+        priv = self._chunk_priv if self._chunk_priv is not None else self.env.privileged()
         if self.segments is None:
             self.segments = self.plan(priv)
         if self.done:  # after the plan: hold the last targets
@@ -162,8 +165,11 @@ class SegmentExpert:
 
     def predict_action_chunk(self, obs_history: list[dict]) -> np.ndarray:
         """The next ``n_action_steps`` commands (n, 23); reads env.privileged(), not obs."""
-        priv = self.env.privileged()  # once per chunk, as a planner sees one observation
-        return np.stack([self._next_command(priv) for _ in range(self.n_action_steps)])
+        self._chunk_priv = self.env.privileged()  # once per chunk, as a planner sees one obs
+        try:
+            return np.stack([self._next_command() for _ in range(self.n_action_steps)])
+        finally:
+            self._chunk_priv = None
 
     def select_action(self, obs: dict) -> np.ndarray:
         if not self._queue:

@@ -72,6 +72,11 @@ class EnvConfig:
     camera_options: dict[str, Any] = field(default_factory=dict)  # CameraConfig overrides
 
     def __post_init__(self) -> None:
+        # names are accepted for the two nested configs: ik="direct", contact="robust"
+        if isinstance(self.ik, str):
+            object.__setattr__(self, "ik", ArmIKConfig(backend=self.ik))
+        if isinstance(self.contact, str):
+            object.__setattr__(self, "contact", ContactConfig.preset(self.contact))
         if self.max_steps < 1:
             raise InvalidConfig(f"max_steps must be >= 1, got {self.max_steps}")
         if not all(lo < hi for lo, hi in zip(self.wrist_low, self.wrist_high, strict=True)):

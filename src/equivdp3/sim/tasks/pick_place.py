@@ -207,18 +207,13 @@ class PickPlaceEnv(G1Env):
 
 
 def make_pick_place(condition: str = "id", **options) -> PickPlaceEnv:
-    """Factory for ``sim.make``: ``options`` override PickPlaceConfig fields; ``max_steps``
-    and ``contact`` (a ContactConfig or a preset name) go to its EnvConfig."""
+    """Factory for ``sim.make``: ``options`` override PickPlaceConfig fields; EnvConfig fields
+    (``max_steps``, ``contact`` or a preset name, ``ik`` or a backend name, ...) go to its
+    EnvConfig."""
     import dataclasses
 
     env_fields = {f.name for f in dataclasses.fields(EnvConfig)}
     env_options = {k: options.pop(k) for k in list(options) if k in env_fields}
-    if isinstance(env_options.get("ik"), str):  # a backend name: "pink" or "direct"
-        from equivdp3.robot.ik import ArmIKConfig
-
-        env_options["ik"] = ArmIKConfig(backend=env_options["ik"])
-    if isinstance(env_options.get("contact"), str):
-        env_options["contact"] = scene.ContactConfig.preset(env_options["contact"])
     known = {f.name for f in dataclasses.fields(PickPlaceConfig)}
     unknown = set(options) - known
     if unknown:
