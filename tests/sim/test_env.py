@@ -115,3 +115,20 @@ def test_render_gives_rgb_frame(env):
     frame = env.render()
     assert frame.shape == (*env.config.render_size, 3) and frame.dtype == np.uint8
     assert frame.std() > 5  # not a blank image
+
+
+def test_waist_follows_torso_command_and_wrists_stay_in_pelvis_frame(env):
+    from equivdp3.robot import g1
+
+    obs, _ = env.reset(seed=0, capture_cloud=False)
+    state0 = obs["state"].copy()
+    cmd = env.hold_command()
+    cmd[Command.TORSO_RPY] = [0.05, 0.1, 0.2]
+    for _ in range(75):
+        obs, _, terminated, _, info = env.step(cmd, capture_cloud=False)
+        assert not terminated and info["clipped"] == 0
+    q = env.privileged()["q_joints"]
+    np.testing.assert_allclose(q[g1.WAIST], [0.2, 0.05, 0.1], atol=0.01)  # yaw, roll, pitch
+    wrists = np.r_[State.RIGHT_WRIST_POS.start : State.LEFT_WRIST_QUAT.stop]
+    assert np.abs(obs["state"][wrists] - state0[wrists]).max() < 3e-3  # re-expressed targets
+    assert np.abs(obs["state"][State.BODY_QUAT] - state0[State.BODY_QUAT]).max() > 0.05
