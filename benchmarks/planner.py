@@ -1,0 +1,219 @@
+"""Planner speed: parameters, chunk latency (encoder + 10 DDIM steps, B = 1), the encoder's
+share of it, the fast inference path against the plain float32 eager path (speed-up and the
+chunk difference), and training throughput at the preset's batch size.
+
+    .venv/bin/python benchmarks/planner.py                       # both presets, every encoder
+    .venv/bin/python benchmarks/planner.py --presets cpu --chunks 50
+    .venv/bin/python benchmarks/planner.py --device cuda --fast bf16 --compile
+
+Judged against the paper's real-time budget (160 ms per chunk = 8 steps at 50 Hz), its GPU
+figure (52.2 ms, EquivDP3) and DP3's own code on this CPU (facts.md section 2: 1.26-1.45 s
+per paper-size chunk, 4.8 training samples/s at batch 32). Speed is measured here, never
+asserted in tests. The untrained planners' normalisers are fitted to [-1, 1], so chunk
+differences are in normalised units (commands span [-1, 1]).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import time
+
+import numpy as np
+import torch
+
+from equivdp3 import encoders
+from equivdp3.policy import DP3Planner, preset
+from equivdp3.train import TRAIN_PRESETS
+
+BUDGET_MS = 160.0
+PAPER_GPU_MS = 52.2
+DP3_CPU_CHUNK_S = (1.26, 1.45)
+DP3_CPU_TRAIN_SPS = 4.8
+
+
+def sync(device: torch.device) -> None:
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
+
+
+def timed(fn, n: int, device: torch.device, warmup: int = 1) -> list[float]:
+    for _ in range(warmup):
+        fn()
+    out = []
+    for _ in range(n):
+        sync(device)
+        t = time.perf_counter()
+        fn()
+        sync(device)
+        out.append(time.perf_counter() - t)
+    return out
+
+
+def p95(xs: list[float]) -> float:
+    return float(np.percentile(xs, 95))
+
+
+def make_planner(preset_name: str, encoder: str, device: torch.device, n_points: int):
+    torch.manual_seed(0)
+    planner = DP3Planner(preset(preset_name, encoder=encoder, num_points=n_points), device=device)
+    c = planner.config
+    planner.fit_normalizers(
+        torch.rand(64, c.action_dim) * 2 - 1, torch.rand(64, c.state_dim) * 2 - 1
+    )
+    return planner.eval()
+
+
+def history(planner: DP3Planner, rng: np.random.Generator) -> list[dict]:
+    c = planner.config
+    return [
+        {
+            "point_cloud": rng.normal(size=(c.num_points, 3)),
+            "state": rng.uniform(-1, 1, c.state_dim),
+        }
+        for _ in range(c.n_obs_steps)
+    ]
+
+
+def chunk_stats(planner, obs, n, device, seed=0):
+    def plan():
+        planner.predict_action_chunk(obs, generator=torch.Generator().manual_seed(seed))
+
+    return timed(plan, n, device)
+
+
+def train_throughput(planner: DP3Planner, batch_size: int, steps: int, device) -> float:
+    c = planner.config
+    gen = torch.Generator().manual_seed(0)
+    batch = {
+        "point_cloud": torch.randn(batch_size, c.n_obs_steps, c.num_points, 3, generator=gen),
+        "state": torch.rand(batch_size, c.n_obs_steps, c.state_dim, generator=gen) * 2 - 1,
+        "action": torch.rand(batch_size, c.horizon, c.action_dim, generator=gen) * 2 - 1,
+    }
+    batch = {k: v.to(device) for k, v in batch.items()}
+    planner.train()
+    opt = torch.optim.AdamW(planner.parameters(), lr=1e-4, betas=(0.95, 0.999))
+    loss_gen = torch.Generator(device=device).manual_seed(0)
+
+    def step():
+        loss = planner.compute_loss(batch, generator=loss_gen)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+
+    times = timed(step, steps, device)
+    planner.eval()
+    return batch_size / statistics.median(times)
+
+
+def run(args) -> list[dict]:
+    device = torch.device(args.device)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    rng = np.random.default_rng(0)
+    rows = []
+    for preset_name in args.presets:
+        names = args.encoders or encoders.available()
+        for encoder in names:
+            planner = make_planner(preset_name, encoder, device, args.points)
+            obs = history(planner, rng)
+            n = args.paper_chunks if preset_name == "paper" else args.chunks
+            plain = chunk_stats(planner, obs, n, device)
+            ref = planner.predict_action_chunk(obs, generator=torch.Generator().manual_seed(0))
+            clouds = torch.as_tensor(
+                np.stack([o["point_cloud"] for o in obs]), dtype=torch.float32, device=device
+            )
+            with torch.inference_mode():
+                enc = timed(lambda p=planner, x=clouds: p.encoder(x), max(n, 20), device)
+            used = planner.set_inference(args.fast, compile=args.compile)
+            fast = chunk_stats(planner, obs, n, device, seed=0)
+            out = planner.predict_action_chunk(obs, generator=torch.Generator().manual_seed(0))
+            planner.set_inference("fp32")
+            row = {
+                "preset": preset_name,
+                "encoder": encoder,
+                "params_total": planner.num_parameters(),
+                "params_unet": planner.num_parameters(planner.unet),
+                "params_encoder": planner.num_parameters(planner.encoder),
+                "chunks": n,
+                "fp32_median_ms": 1e3 * statistics.median(plain),
+                "fp32_p95_ms": 1e3 * p95(plain),
+                "encoder_ms": 1e3 * statistics.median(enc),
+                "fast_path": used + ("+compile" if args.compile else ""),
+                "fast_median_ms": 1e3 * statistics.median(fast),
+                "fast_p95_ms": 1e3 * p95(fast),
+                "fast_max_abs_diff": float(np.abs(out - ref).max()),
+            }
+            row["encoder_share"] = row["encoder_ms"] / row["fp32_median_ms"]
+            row["speedup"] = row["fp32_median_ms"] / row["fast_median_ms"]
+            train_names = args.paper_train_encoders if preset_name == "paper" else names
+            if args.train_steps and encoder in train_names:
+                for bs in sorted({TRAIN_PRESETS[preset_name]["batch_size"], *args.extra_batch}):
+                    sps = train_throughput(planner, bs, args.train_steps, device)
+                    row[f"train_sps_b{bs}"] = sps
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+    return rows
+
+
+def table(rows: list[dict]) -> str:
+    head = (
+        "| preset | encoder | params (U-Net / encoder) | fp32 chunk median / p95 ms | "
+        "encoder ms (share) | fast path | fast median / p95 ms | speed-up | max diff | "
+        "train samples/s |"
+    )
+    lines = [head, "|" + "---|" * 10]
+    for r in rows:
+        train = ", ".join(
+            f"{v:.1f} (b{k.rsplit('b', 1)[1]})" for k, v in r.items() if k.startswith("train_sps")
+        )
+        lines.append(
+            f"| {r['preset']} | {r['encoder']} | {r['params_total'] / 1e6:.2f}M "
+            f"({r['params_unet'] / 1e6:.2f}M / {r['params_encoder'] / 1e3:.1f}k) | "
+            f"{r['fp32_median_ms']:.1f} / {r['fp32_p95_ms']:.1f} | "
+            f"{r['encoder_ms']:.2f} ({100 * r['encoder_share']:.1f}%) | {r['fast_path']} | "
+            f"{r['fast_median_ms']:.1f} / {r['fast_p95_ms']:.1f} | {r['speedup']:.2f}x | "
+            f"{r['fast_max_abs_diff']:.1e} | {train or '-'} |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--presets", nargs="+", default=["cpu", "paper"])
+    ap.add_argument("--encoders", nargs="+", default=None, help="default: every registered")
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--points", type=int, default=1024)
+    ap.add_argument("--chunks", type=int, default=30, help="chunks timed per path (cpu)")
+    ap.add_argument("--paper-chunks", type=int, default=20, help="chunks per path (paper)")
+    ap.add_argument("--fast", default="auto", choices=["fp32", "bf16", "auto"])
+    ap.add_argument("--compile", action="store_true", help="torch.compile the U-Net too")
+    ap.add_argument("--train-steps", type=int, default=3, help="timed steps (0: skip)")
+    ap.add_argument("--extra-batch", type=int, nargs="*", default=[32], help="also time these")
+    ap.add_argument("--paper-train-encoders", nargs="*", default=["equivdp3"])
+    ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--json", default=None, help="also write the rows here")
+    args = ap.parse_args()
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(
+        f"# torch {torch.__version__}, device {args.device}, threads {torch.get_num_threads()}, "
+        f"load average {load:.1f}",
+        flush=True,
+    )
+    rows = run(args)
+    print()
+    print(table(rows))
+    print(
+        f"\nbudget {BUDGET_MS:.0f} ms per chunk; paper GPU {PAPER_GPU_MS} ms; DP3 on this CPU "
+        f"{DP3_CPU_CHUNK_S[0]}-{DP3_CPU_CHUNK_S[1]} s per paper chunk, "
+        f"{DP3_CPU_TRAIN_SPS} samples/s (batch 32)"
+    )
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(rows, f, indent=2)
+
+
+if __name__ == "__main__":
+    main()
