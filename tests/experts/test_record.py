@@ -29,6 +29,13 @@ def test_record_one_episode_and_resume(tmp_path):
     meta = data.episode_meta[0]
     assert meta["seed"] == 5 and meta["success"] and meta["length"] == t
     assert list(meta["subtask_ends"]) == ["approach", "grasp", "lift", "carry", "place"]
+    assert meta["subtask_frames"] == {
+        "approach": "box_upright",
+        "grasp": "box_upright",
+        "lift": "box_upright",
+        "carry": "bin",
+        "place": "bin",
+    }
     # the box is lifted during 'lift' and inside the bin footprint at the end
     lift_end = meta["subtask_ends"]["lift"]
     assert ep["box_pose"][lift_end - 1, 2] > ep["box_pose"][0, 2] + 0.05

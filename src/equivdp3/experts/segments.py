@@ -128,6 +128,12 @@ class SegmentExpert:
             ends[subtask] = last
         return ends
 
+    @property
+    def subtask_frames(self) -> dict[str, str]:
+        """The object frame each subtask's targets are relative to (its last segment's):
+        what MimicGen re-targets that subtask's source wrist targets with."""
+        return {seg.subtask: seg.frame for seg in self.segments or []}
+
     def _current_targets(self, priv) -> tuple[np.ndarray, np.ndarray]:
         if self._goal is not None:
             return self._goal
