@@ -101,18 +101,21 @@ class LocoManipExpertConfig:
     lower: float = 0.15
     open: float = 0.08
     far_distance: float = 0.35  # beyond this, turn to the bearing and walk forward
-    gain_xy: tuple[float, float] = (1.5, 1.2)
+    gain_far: float = 0.6  # vx = min(v_max, gain_far * distance): slow before the near zone
+    gain_xy: tuple[float, float] = (1.0, 1.0)
     gain_yaw: float = 1.2
     gain_bearing: float = 1.5
     max_turn_rate: float = 0.8
-    near_speed: tuple[float, float, float] = (0.25, 0.2, 0.5)
-    tolerance: tuple[float, float] = (0.04, 0.05)  # stop walking inside (m, rad)
-    settled: tuple[float, float] = (0.06, 0.08)  # accept once standing inside (m, rad)
+    near_speed: tuple[float, float, float] = (0.18, 0.2, 0.5)
+    backward_gain: float = 2.0  # backwards the policy tracks about 25 % of vx: push harder
+    tolerance: tuple[float, float] = (0.07, 0.06)  # stop walking inside (m, rad): the gait
+    # runs on for about 0.5 s after a stop command, so it stops short and re-checks standing
+    settled: tuple[float, float] = (0.07, 0.08)  # accept once standing inside (m, rad)
     settle_steps: int = 12
 
     def __post_init__(self) -> None:
-        for name in ("tolerance", "settled", "gain_xy", "near_speed"):
-            if min(getattr(self, name)) <= 0:
+        for name in ("tolerance", "settled", "gain_xy", "near_speed", "backward_gain"):
+            if min(np.atleast_1d(getattr(self, name))) <= 0:
                 raise ExpertError(f"LocoManipExpertConfig.{name} must be positive")
         if self.settled[0] < self.tolerance[0] or self.settled[1] < self.tolerance[1]:
             raise ExpertError("LocoManipExpertConfig: settled must be >= tolerance (both axes)")
@@ -180,7 +183,7 @@ class LocoManipExpert(SegmentExpert):
         self._stance_offset: np.ndarray | None = None
 
     def _next_command(self) -> np.ndarray:
-        priv = self.env.privileged()
+        priv = getattr(self, "_chunk_priv", None) or self.env.privileged()
         if self.segments is None:
             self.segments = self.plan(priv)
         if self.done or not isinstance(self.segments[self._seg], Navigate):
@@ -223,7 +226,7 @@ class LocoManipExpert(SegmentExpert):
     def _navigate(self, seg: Navigate, priv) -> tuple[np.ndarray, bool]:
         """(vx, vy, wz) towards the goal and whether the segment is finished.
 
-        Far (> far_distance): ``wz = k_b * bearing_error``, ``vx = min(v_max, 0.8 d) cos^4``
+        Far (> far_distance): ``wz = k_b * bearing_error``, ``vx = min(v_max, k_f d) cos^4``
         of the bearing error (turn first, then walk). Near: body-frame P control on x, y and
         heading. Inside ``tolerance``: zero command, and after ``settle_steps`` standing the
         pose is checked against ``settled`` (accept) or walking resumes.
@@ -231,10 +234,11 @@ class LocoManipExpert(SegmentExpert):
         c = self.config
         goal = self.goal_pose(seg, priv)
         pose = planar_of(priv["world_T_pelvis"])
-        if self._stance_offset is None:  # pelvis minus feet midpoint, standing at the start
-            self._stance_offset = pose[:2] - priv["world_p_feet"][:2]
+        heading = tf.rot_z(pose[2])[:2, :2]
+        if self._stance_offset is None:  # pelvis minus feet midpoint (pelvis frame), standing
+            self._stance_offset = heading.T @ (pose[:2] - priv["world_p_feet"][:2])
         if not self._standing:  # the pelvis sways while stepping, the feet midpoint does not
-            pose[:2] = priv["world_p_feet"][:2] + self._stance_offset
+            pose[:2] = priv["world_p_feet"][:2] + heading @ self._stance_offset
         delta = goal[:2] - pose[:2]
         dist = float(np.hypot(*delta))
         yaw_err = wrap(goal[2] - pose[2])
@@ -250,10 +254,11 @@ class LocoManipExpert(SegmentExpert):
         if dist > c.far_distance:
             bearing_err = wrap(np.arctan2(delta[1], delta[0]) - pose[2])
             wz = np.clip(c.gain_bearing * bearing_err, -c.max_turn_rate, c.max_turn_rate)
-            vx = min(seg.max_speed, 0.8 * dist) * max(0.0, np.cos(bearing_err)) ** 4
+            vx = min(seg.max_speed, c.gain_far * dist) * max(0.0, np.cos(bearing_err)) ** 4
             return np.array([vx, 0.0, wz]), False
         cos, sin = np.cos(pose[2]), np.sin(pose[2])
         ex, ey = cos * delta[0] + sin * delta[1], -sin * delta[0] + cos * delta[1]
-        vel = np.array([c.gain_xy[0] * ex, c.gain_xy[1] * ey, c.gain_yaw * yaw_err])
+        back = c.backward_gain if ex < 0 else 1.0  # the policy walks backwards at ~25 %
+        vel = np.array([back * c.gain_xy[0] * ex, c.gain_xy[1] * ey, c.gain_yaw * yaw_err])
         lim = np.array(c.near_speed)
-        return np.clip(vel, -lim, lim), False
+        return np.clip(vel, -lim * [back, 1, 1], lim), False
