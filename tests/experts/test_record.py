@@ -9,7 +9,7 @@ experts = pytest.importorskip("equivdp3.experts")
 
 def test_record_one_episode_and_resume(tmp_path):
     from equivdp3.data.store import ReplayDataset
-    from equivdp3.sim.record import EXTRA_KEYS, record_episodes
+    from equivdp3.sim.record import record_episodes
 
     env = sim.make("pick_place", condition="id")
     path = tmp_path / "demos.zarr"
@@ -24,8 +24,9 @@ def test_record_one_episode_and_resume(tmp_path):
     ep = data.episode(0)
     t = ep["state"].shape[0]
     assert ep["point_cloud"].shape == (t, 1024, 3) and ep["action"].shape == (t, 23)
-    for key in EXTRA_KEYS:
-        assert ep[key].shape[0] == t
+    for frame in ("box", "box_upright", "bin", "pelvis", "left_wrist", "right_wrist"):
+        assert ep[f"{frame}_pose"].shape == (t, 7)
+    assert ep["subtask"].shape == (t,)
     meta = data.episode_meta[0]
     assert meta["seed"] == 5 and meta["success"] and meta["length"] == t
     assert list(meta["subtask_ends"]) == ["approach", "grasp", "lift", "carry", "place"]

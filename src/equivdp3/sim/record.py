@@ -4,11 +4,11 @@ One frame per control step t holds what the policy saw and did: the observation 
 command (cloud (1024, 3), state (28,)), the command (23,), and privileged extras that
 MimicGen needs to re-target a source demo (facts.md section 3):
 
-    box_pose     (7,)  world pose of the box (x, y, z, qw, qx, qy, qz)
-    bin_pose     (7,)  world pose of the bin
-    pelvis_pose  (7,)  world pose of the pelvis
+    <frame>_pose  (7,)  world pose (x, y, z, qw, qx, qy, qz) of every ``world_T_<frame>`` in
+                        env.privileged(): Task 2 box, box_upright (the gravity-aligned box
+                        frame the expert and MimicGen use), bin, pelvis, torso, wrists
     wrist_targets (14,) the commanded left, right wrist poses in the pelvis frame
-    subtask      ()    index into ``SUBTASKS`` of the expert segment that produced the step
+    subtask       ()    index into ``SUBTASKS`` of the expert segment that produced the step
 
 Episode meta: seed, success, failure reason, subgoals, length, ``subtask_ends`` (for each
 subtask the frame index where it ends, exclusive: subtask k covers frames
@@ -33,7 +33,16 @@ from equivdp3.sim import transforms as tf
 from equivdp3.spec import Command
 
 SUBTASKS = ("approach", "grasp", "lift", "carry", "place")
-EXTRA_KEYS = ("box_pose", "bin_pose", "pelvis_pose", "wrist_targets", "subtask")
+COMMAND_EXTRAS = ("wrist_targets", "subtask")
+
+
+def pose_frames(privileged: dict[str, Any]) -> list[str]:
+    """The frames whose world poses are recorded: every ``world_T_<frame>`` key."""
+    return sorted(k.removeprefix("world_T_") for k in privileged if k.startswith("world_T_"))
+
+
+def extra_keys(privileged: dict[str, Any]) -> tuple[str, ...]:
+    return (*[f"{f}_pose" for f in pose_frames(privileged)], *COMMAND_EXTRAS)
 
 
 @dataclass
@@ -74,7 +83,8 @@ def rollout(
     obs, info = env.reset(seed=seed, capture_cloud=True)
     clouds = [obs["point_cloud"]]
     states, actions = [], []
-    extras: dict[str, list] = {k: [] for k in EXTRA_KEYS}
+    frames = pose_frames(env.privileged())
+    extras: dict[str, list] = {k: [] for k in extra_keys(env.privileged())}
     limit = env.max_steps if max_steps is None else max_steps
     subtask_of = {name: i for i, name in enumerate(SUBTASKS)}
     steps = 0
@@ -84,13 +94,8 @@ def rollout(
         action = np.asarray(policy.select_action(obs), dtype=np.float64)
         states.append(obs["state"])
         actions.append(action)
-        extras["box_pose"].append(
-            _pose(priv["world_T_box"]) if "world_T_box" in priv else np.zeros(7)
-        )
-        extras["bin_pose"].append(
-            _pose(priv["world_T_bin"]) if "world_T_bin" in priv else np.zeros(7)
-        )
-        extras["pelvis_pose"].append(_pose(priv["world_T_pelvis"]))
+        for frame in frames:
+            extras[f"{frame}_pose"].append(_pose(priv[f"world_T_{frame}"]))
         extras["wrist_targets"].append(
             np.concatenate([action[Command.LEFT_WRIST], action[Command.RIGHT_WRIST]])
         )
@@ -192,15 +197,15 @@ def record_episodes(
             "point_cloud": "pelvis (perturbed camera frame under condition=camera)",
             "state": "spec.State: wrists and torso in the pelvis frame, base in the world",
             "action": "spec.Command: wrist targets in the pelvis frame",
-            "box_pose": "world",
-            "bin_pose": "world",
-            "pelvis_pose": "world",
+            "<frame>_pose": "world (x, y, z, qw, qx, qy, qz)",
             "wrist_targets": "pelvis (left 7, right 7)",
             "subtask": f"index into {list(SUBTASKS)}",
         },
         "subtasks": list(SUBTASKS),
     }
-    writer = DatasetWriter(path, attrs=attrs, extra_keys=EXTRA_KEYS)
+    env.reset(seed=seeds_list[0] if seeds_list else 0, capture_cloud=False)
+    keys = extra_keys(env.privileged())
+    writer = DatasetWriter(path, attrs=attrs, extra_keys=keys)
     start = writer.n_episodes
     t0 = time.perf_counter()
     attempts, reasons = 0, Counter()
