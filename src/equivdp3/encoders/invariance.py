@@ -131,8 +131,12 @@ def format_results(results: list[InvarianceResult], fmt: str = "md") -> str:
         lines.append("")
         lines.append(
             f"Mean over {r.trials} random transforms of structured clouds, "
-            f"{r.num_points} points, float32."
+            f"{r.num_points} points, float32. Worst single trial:"
         )
+        for r in results:
+            lines.append(
+                f"{r.label}: R {r.rotation_max:.1e}, t {r.translation_max:.1e}, s {r.scale_max:.1e}"
+            )
     return "\n".join(lines)
 
 
