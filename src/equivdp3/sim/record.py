@@ -13,7 +13,8 @@ MimicGen needs to re-target a source demo (facts.md section 3):
 Episode meta: seed, success, failure reason, subgoals, length, ``subtask_ends`` (for each
 subtask the frame index where it ends, exclusive: subtask k covers frames
 [ends[k-1], ends[k])), ``subtask_frames`` (the object frame each subtask's targets follow:
-``box_upright`` or ``bin`` in Task 2), the expert's segment log and the task's draws.
+``box_upright`` or ``bin`` in Task 2), the expert's ``segment_log`` (name, subtask, first
+and last step of each segment) and the task's per-episode draws.
 
 The env and the policy come from the caller (``sim`` never imports ``experts``).
 """
@@ -123,7 +124,7 @@ def rollout(
         "length": steps,
         "subtask_ends": ends,
         "subtask_frames": dict(getattr(policy, "subtask_frames", {})),
-        "segments": [list(s) for s in getattr(policy, "segment_log", [])],
+        "segment_log": [list(s) for s in getattr(policy, "segment_log", [])],
         "episode": env.episode_meta,
     }
     return Rollout(
