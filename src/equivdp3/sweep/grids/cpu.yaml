@@ -1,6 +1,9 @@
 # A reduced grid for a 2-core machine without a GPU: the cpu preset, the two low-data
 # budgets where the paper's claim lives, three encoders (ours, the PointNet it replaces and
 # the blind control, on both tasks), one training seed, 10 seeded episodes per condition.
+# Training is capped at 200 gradient steps of batch 16 (3200 windows): on 2 busy cores the
+# VN encoder trains at about 1 window/s against about 24 for PointNet and 60 blind, so the
+# paper's 100 epochs would take days here. A smoke-scale grid, not a replication.
 name: cpu
 preset: cpu
 tasks:
@@ -18,4 +21,6 @@ runner: sync
 eval_workers: 1
 experts: true
 device: cpu
-train: {}
+train:
+  max_steps: 200
+  batch_size: 16
