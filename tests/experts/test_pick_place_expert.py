@@ -25,6 +25,9 @@ def test_expert_episode_succeeds_with_ordered_subgoals(env):
     ends = [result.meta["subtask_ends"][s] for s in SUBTASKS]
     assert ends == sorted(ends) and ends[-1] == result.length
     assert np.isfinite(result.action).all() and result.action.shape == (result.length, COMMAND_DIM)
+    again = rollout(env, experts.make("pick_place", env), seed=7, cloud_every=8)
+    np.testing.assert_array_equal(again.action, result.action)  # the same seed, the same episode
+    np.testing.assert_array_equal(again.state, result.state)
 
 
 def test_segments_are_relative_to_the_object(env):
