@@ -66,7 +66,9 @@ def expert_rate(
     seeds = [int(s) for s in seeds]
     failed = []
     for seed in seeds:
-        result = rollout(env, experts.make(task, env), seed, cloud_every=cloud_every)
+        result = rollout(
+            env, experts.make(task, env), seed, cloud_every=cloud_every, record_extras=False
+        )
         steps += result.length
         subgoals.update({k: 0 for k in result.subgoals})
         subgoals.update([k for k, v in result.subgoals.items() if v is not None])

@@ -70,12 +70,19 @@ def _pose(world_T: np.ndarray) -> np.ndarray:
 
 
 def rollout(
-    env, policy, seed: int, *, cloud_every: int = 1, max_steps: int | None = None
+    env,
+    policy,
+    seed: int,
+    *,
+    cloud_every: int = 1,
+    max_steps: int | None = None,
+    record_extras: bool = True,
 ) -> Rollout:
     """Run ``policy`` (policy contract) for one seeded episode.
 
     ``cloud_every`` = 1 captures a cloud at every step (recording); 8 captures one per planner
     call (the planner's rate), which is what a real-time-factor measurement should include.
+    ``record_extras`` = False skips the privileged per-step extras (rate measurements).
     """
     if cloud_every < 1:
         raise ValueError(f"cloud_every must be >= 1, got {cloud_every}")
@@ -91,17 +98,18 @@ def rollout(
     steps = 0
     n_clouds = 1
     while steps < limit:
-        priv = env.privileged()
+        priv = env.privileged() if record_extras else None
         action = np.asarray(policy.select_action(obs), dtype=np.float64)
         states.append(obs["state"])
         actions.append(action)
-        for frame in frames:
-            extras[f"{frame}_pose"].append(_pose(priv[f"world_T_{frame}"]))
-        extras["wrist_targets"].append(
-            np.concatenate([action[Command.LEFT_WRIST], action[Command.RIGHT_WRIST]])
-        )
-        log = getattr(policy, "segment_log", None)
-        extras["subtask"].append(float(subtask_of.get(log[-1][1], -1)) if log else -1.0)
+        if record_extras:
+            for frame in frames:
+                extras[f"{frame}_pose"].append(_pose(priv[f"world_T_{frame}"]))
+            extras["wrist_targets"].append(
+                np.concatenate([action[Command.LEFT_WRIST], action[Command.RIGHT_WRIST]])
+            )
+            log = getattr(policy, "segment_log", None)
+            extras["subtask"].append(float(subtask_of.get(log[-1][1], -1)) if log else -1.0)
         capture = (steps + 1) % cloud_every == 0
         obs, _, terminated, truncated, info = env.step(action, capture_cloud=capture)
         steps += 1

@@ -47,8 +47,11 @@ def _quat_from_trace(r: np.ndarray) -> np.ndarray:
     return q / np.sqrt(q @ q)
 
 
+_EYE4 = np.eye(4)
+
+
 def make_T(pos, rot) -> np.ndarray:
-    out = np.eye(4)
+    out = _EYE4.copy()
     out[:3, :3] = rot
     out[:3, 3] = pos
     return out
@@ -67,7 +70,7 @@ def T_to_pose(a_T_b: np.ndarray) -> np.ndarray:
 
 def inv_T(a_T_b: np.ndarray) -> np.ndarray:
     """b_T_a from a_T_b (rigid inverse)."""
-    out = np.eye(4)
+    out = _EYE4.copy()
     rot = a_T_b[:3, :3]
     out[:3, :3] = rot.T
     out[:3, 3] = -rot.T @ a_T_b[:3, 3]
