@@ -317,5 +317,58 @@ def train_cmd(
     typer.echo(f"policy: {run / 'policy'}")
 
 
+@app.command("generate")
+def generate_cmd(
+    sources: Annotated[Path, typer.Option(help="Source store (recorded expert episodes).")],
+    out: Annotated[Path, typer.Option(help="Zarr store to write (DP3 layout).")],
+    task: Annotated[str | None, typer.Option(help="pick_place or loco_manip.")] = None,
+    n: Annotated[int | None, typer.Option(help="Successful episodes to generate.")] = None,
+    recipe: Annotated[
+        str | None,
+        typer.Option(
+            help="Paper dataset recipe: pick_place (360 from 5 sources) "
+            "or loco_manip (200 from 1); sets task, n and --make-sources."
+        ),
+    ] = None,
+    condition: Annotated[str, typer.Option(help="id, ood or camera.")] = "id",
+    seed: Annotated[int, typer.Option(help="Seed: attempt a draws its seeds from (seed, a).")] = 0,
+    workers: Annotated[int, typer.Option(help="Parallel worker processes.")] = 1,
+    resume: Annotated[bool, typer.Option(help="Continue an interrupted --out.")] = False,
+    make_sources: Annotated[
+        int | None, typer.Option(help="Record this many expert sources into --sources first.")
+    ] = None,
+    source_seed: Annotated[int | None, typer.Option(help="First expert seed for sources.")] = None,
+    max_attempts: Annotated[
+        int | None, typer.Option(help="Attempt budget over the whole run (default 4 n + 20).")
+    ] = None,
+    noise: Annotated[float, typer.Option(help="Std of the wrist command noise.")] = 0.003,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+) -> None:
+    """MimicGen-style demonstrations: re-target annotated expert sources to new scenes,
+    execute, keep the successes (resumable, identical for any --workers)."""
+    from equivdp3.mimicgen.config import EpisodeConfig
+    from equivdp3.mimicgen.generate import run_command
+
+    report = run_command(
+        sources=sources,
+        out=out,
+        task=task,
+        n=n,
+        recipe=recipe,
+        make_sources=make_sources,
+        source_seed=source_seed,
+        condition=condition,
+        seed=seed,
+        workers=workers,
+        resume=resume,
+        max_attempts=max_attempts,
+        episode=EpisodeConfig(noise=noise),
+        progress=progress,
+    )
+    typer.echo(report.summary())
+    if not report.complete:
+        raise typer.Exit(code=1)
+
+
 if __name__ == "__main__":  # pragma: no cover
     app()

@@ -1,0 +1,250 @@
+"""One generation attempt: a new scene, re-targeted source segments, execution, success check.
+
+Per subtask (annotation.py), at its first step:
+
+1. read the reference object's pose ``world_T_obj_new`` from the env's privileged state;
+2. pick the source whose object pose at that subtask's start is nearest (``select.py``);
+3. arm subtask: re-target the source's world wrist targets (retarget.py), interpolate from the
+   last commanded targets into the first one over ``interpolation_steps``, then follow them,
+   each step commanding ``inv(world_T_pelvis_now) @ world_T_wrist_new[t]`` with the source's
+   hands, torso and base entries, plus Gaussian noise on the wrist entries;
+   navigate subtask: walk to the re-targeted stance (navigation.py);
+4. after the last subtask hold the last command for ``tail_steps`` waiting for success.
+
+The attempt runs without clouds (they are most of a step's cost, and only successes are
+kept); a success is then replayed from the same scene seed with its exact commands, capturing
+the cloud at every step (``record``). MuJoCo is deterministic, and ``record`` checks that the
+replayed states equal the first pass.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from equivdp3.mimicgen import retarget as rt
+from equivdp3.mimicgen.annotation import SubtaskSpec
+from equivdp3.mimicgen.config import EpisodeConfig
+from equivdp3.mimicgen.exceptions import ReplayMismatch
+from equivdp3.mimicgen.select import select_source
+from equivdp3.mimicgen.sources import SourceDemo
+from equivdp3.spec import Command
+
+C = Command
+
+
+def attempt_seeds(seed: int, attempt: int) -> tuple[int, np.random.Generator]:
+    """(scene seed for ``env.reset``, generator for source choice and noise) of an attempt:
+    both from ``SeedSequence([seed, attempt])``, independent of workers and resumption."""
+    scene, rest = np.random.SeedSequence([seed, attempt]).spawn(2)
+    return int(scene.generate_state(1)[0]), np.random.default_rng(rest)
+
+
+@dataclass
+class Attempt:
+    """The outcome of one attempt (first pass, no clouds)."""
+
+    attempt: int
+    scene_seed: int
+    success: bool
+    failure_reason: str | None
+    commands: np.ndarray  # (T, 23) what was sent, noise included
+    states: np.ndarray  # (T, 28) float32, the observation before each command
+    subtasks: list[dict[str, Any]] = field(default_factory=list)  # name, source, start, stop
+    env_meta: dict[str, Any] = field(default_factory=dict)
+    env_subgoals: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_steps(self) -> int:
+        return len(self.commands)
+
+    def meta(self) -> dict[str, Any]:
+        """The episode_meta entry of a kept attempt."""
+        return {
+            "attempt": self.attempt,
+            "seed": self.scene_seed,
+            "subtasks": self.subtasks,
+            "sources": sorted({s["source"] for s in self.subtasks}),
+            "subgoals": self.env_subgoals,
+            "scene": self.env_meta,
+        }
+
+
+class _Execution:
+    """Steps the env, keeping the commands, the pre-command states and the latest info."""
+
+    def __init__(self, env, obs) -> None:
+        self.env = env
+        self.obs = obs
+        self.commands: list[np.ndarray] = []
+        self.states: list[np.ndarray] = []
+        self.info: dict[str, Any] = {}
+        self.done = False
+
+    def step(self, command: np.ndarray) -> None:
+        self.states.append(np.asarray(self.obs["state"], dtype=np.float32))
+        self.commands.append(np.asarray(command, dtype=np.float64))
+        self.obs, _, terminated, truncated, self.info = self.env.step(command, capture_cloud=False)
+        self.done = bool(terminated or truncated)
+
+    @property
+    def t(self) -> int:
+        return len(self.commands)
+
+
+class AttemptRunner:
+    """Builds and executes attempts on one env (one per worker process)."""
+
+    def __init__(
+        self,
+        env,
+        sources: list[SourceDemo],
+        specs: tuple[SubtaskSpec, ...],
+        config: EpisodeConfig | None = None,
+        seed: int = 0,
+    ) -> None:
+        self.env = env
+        self.sources = sources
+        self.specs = specs
+        self.config = config or EpisodeConfig()
+        self.seed = seed
+        self._navigator = None
+
+    # ---- one attempt ------------------------------------------------------------------
+    def run(self, attempt: int) -> Attempt:
+        scene_seed, rng = attempt_seeds(self.seed, attempt)
+        obs, _ = self.env.reset(seed=scene_seed, capture_cloud=False)
+        ex = _Execution(self.env, obs)
+        priv = self.env.privileged()
+        hold = self.env.hold_command()
+        last = rt.command_wrists_world(hold[None], priv["world_T_pelvis"][None])
+        self._last_world = (last[0][0], last[1][0])
+        self._last_command = hold
+        subtasks = []
+        for spec in self.specs:
+            if ex.done:
+                break
+            start = ex.t
+            priv = self.env.privileged()
+            world_T_obj_new = priv[f"world_T_{spec.frame}"]
+            src = select_source(
+                self.sources, spec.name, spec.frame, world_T_obj_new, rng, self.config
+            )
+            if spec.kind == "arm":
+                self._run_arm(ex, spec, src, world_T_obj_new, rng)
+            else:
+                self._run_navigation(ex, spec, src, world_T_obj_new)
+            subtasks.append({"name": spec.name, "source": src.name, "start": start, "stop": ex.t})
+        for _ in range(self.config.tail_steps):
+            if ex.done:
+                break
+            ex.step(self._noisy(self._last_command, rng, final=True))
+        success = bool(ex.info.get("success", False))
+        reason = ex.info.get("failure_reason") or (None if success else "incomplete")
+        return Attempt(
+            attempt=attempt,
+            scene_seed=scene_seed,
+            success=success,
+            failure_reason=reason,
+            commands=np.stack(ex.commands) if ex.commands else np.zeros((0, 23)),
+            states=np.stack(ex.states) if ex.states else np.zeros((0, 28), np.float32),
+            subtasks=subtasks,
+            env_meta=dict(self.env.episode_meta),
+            env_subgoals=dict(ex.info.get("subgoals", {})),
+        )
+
+    def _run_arm(self, ex: _Execution, spec, src: SourceDemo, world_T_obj_new, rng) -> None:
+        span = src.span(spec.name)
+        cmds = src.commands[span.start : span.stop]
+        left_src, right_src = rt.command_wrists_world(
+            cmds, src.world_T_pelvis[span.start : span.stop]
+        )
+        world_T_obj_src = src.frame_pose(spec.frame, span.start)
+        left = rt.retarget(world_T_obj_new, world_T_obj_src, left_src)
+        right = rt.retarget(world_T_obj_new, world_T_obj_src, right_src)
+        n = self.config.interpolation_steps
+        if n:
+            fractions = np.arange(1, n + 1) / (n + 1)
+            left_i = rt.interpolate_T(self._last_world[0], left[0], fractions)
+            right_i = rt.interpolate_T(self._last_world[1], right[0], fractions)
+            template = cmds[0].copy()
+            template[C.HANDS] = self._last_command[C.HANDS]
+            for k in range(n):
+                if ex.done:
+                    return
+                cmd = self._command(template, left_i[k], right_i[k])
+                noisy = self._noisy(cmd, rng, final=self.config.noise_during_interpolation)
+                ex.step(noisy)
+        for t in range(len(cmds)):
+            if ex.done:
+                return
+            ex.step(self._noisy(self._command(cmds[t], left[t], right[t]), rng, final=True))
+            self._last_world = (left[t], right[t])
+
+    def _command(self, template: np.ndarray, world_T_left, world_T_right) -> np.ndarray:
+        world_T_pelvis = self.env.privileged()["world_T_pelvis"]
+        cmd = rt.wrists_in_pelvis(template, world_T_left, world_T_right, world_T_pelvis)
+        self._last_command = cmd
+        return cmd
+
+    def _noisy(self, cmd: np.ndarray, rng: np.random.Generator, final: bool) -> np.ndarray:
+        """The command with N(0, noise) on wrist positions and quaternion entries (quaternions
+        renormalised and made canonical). Drawn every step so the random stream does not
+        depend on where noise is switched off."""
+        sigma = self.config.noise
+        draws = rng.normal(0.0, 1.0, size=14)
+        if sigma == 0 or not final:
+            return cmd
+        out = cmd.copy()
+        out[C.LEFT_WRIST] += sigma * draws[:7]
+        out[C.RIGHT_WRIST] += sigma * draws[7:]
+        for sl in (C.LEFT_WRIST_QUAT, C.RIGHT_WRIST_QUAT):
+            q = out[sl] / np.linalg.norm(out[sl])
+            out[sl] = -q if q[0] < 0 else q
+        return out
+
+    def _run_navigation(self, ex: _Execution, spec, src: SourceDemo, world_T_obj_new) -> None:
+        from equivdp3.mimicgen.navigation import StanceWalker
+
+        if self._navigator is None:
+            self._navigator = StanceWalker(self.env)
+        span = src.span(spec.name)
+        world_T_obj_src = src.frame_pose(spec.frame, span.start)
+        goal = rt.retarget_stance(
+            world_T_obj_new, world_T_obj_src, src.world_T_pelvis[span.stop - 1]
+        )
+        hold = src.commands[span.stop - 1].copy()  # wrists held in the pelvis frame
+        hold[C.BASE_VEL] = 0.0
+        self._navigator.walk(ex, goal, hold)
+        self._last_command = hold
+        priv = self.env.privileged()
+        last = rt.command_wrists_world(hold[None], priv["world_T_pelvis"][None])
+        self._last_world = (last[0][0], last[1][0])
+
+    # ---- replay with clouds -----------------------------------------------------------
+    def record(self, attempt: Attempt) -> tuple[np.ndarray, np.ndarray]:
+        """Replay a successful attempt capturing clouds: (clouds (T, N, 3), states (T, 28))."""
+        obs, _ = self.env.reset(seed=attempt.scene_seed, capture_cloud=True)
+        clouds, states = [], []
+        info: dict[str, Any] = {}
+        for t, cmd in enumerate(attempt.commands):
+            clouds.append(obs["point_cloud"])
+            states.append(np.asarray(obs["state"], dtype=np.float32))
+            last = t == len(attempt.commands) - 1
+            obs, _, terminated, truncated, info = self.env.step(cmd, capture_cloud=not last)
+            if (terminated or truncated) and not last:
+                raise ReplayMismatch(
+                    f"attempt {attempt.attempt}: the replay ended at step {t + 1} of "
+                    f"{attempt.n_steps}; the simulation is not deterministic"
+                )
+        states_arr = np.stack(states)
+        if not np.array_equal(states_arr, attempt.states) or not info.get("success"):
+            diff = float(np.max(np.abs(states_arr - attempt.states)))
+            raise ReplayMismatch(
+                f"attempt {attempt.attempt}: replaying its commands gave other states (max "
+                f"difference {diff:.3g}, success {info.get('success')}); the simulation is "
+                "not deterministic for this scene seed"
+            )
+        return np.stack(clouds).astype(np.float32), states_arr
