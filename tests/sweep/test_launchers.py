@@ -1,4 +1,5 @@
-"""Launchers run real evaluation chains; re-running skips finished jobs; status counts."""
+"""Launchers run real evaluation chains; re-running skips finished jobs; status counts.
+(Ray runs the tiny training sweep in test_tiny_sweep.py.)"""
 
 from __future__ import annotations
 
@@ -37,14 +38,6 @@ def test_local_launcher_is_idempotent(tmp_path, tiny_grid):
 
     chain = plan(grid, out, tmp_path)[0]
     assert set(run_chain(chain, str(state_dir_of(out)))["jobs"].values()) == {"skipped"}
-
-
-def test_ray_launcher_on_a_local_instance(tmp_path, tiny_grid):
-    pytest.importorskip("ray")
-    grid = load_grid(tiny_grid(tmp_path / "g.yaml", tmp_path / "absent.zarr"))
-    out = tmp_path / "sweep"
-    launcher = make_launcher("ray", init_kwargs={"num_cpus": 2, "include_dashboard": False})
-    _check_done(out, run_sweep(grid, launcher, out))
 
 
 def test_slurm_array_built_and_run_with_submitit(tmp_path, tiny_grid):
