@@ -56,9 +56,12 @@ def p95(xs: list[float]) -> float:
     return float(np.percentile(xs, 95))
 
 
-def make_planner(preset_name: str, encoder: str, device: torch.device, n_points: int):
+def make_planner(
+    preset_name: str, encoder: str, device: torch.device, n_points: int, conv_impl: str
+):
     torch.manual_seed(0)
-    planner = DP3Planner(preset(preset_name, encoder=encoder, num_points=n_points), device=device)
+    cfg = preset(preset_name, encoder=encoder, num_points=n_points, conv_impl=conv_impl)
+    planner = DP3Planner(cfg, device=device)
     c = planner.config
     planner.fit_normalizers(
         torch.rand(64, c.action_dim) * 2 - 1, torch.rand(64, c.state_dim) * 2 - 1
@@ -117,11 +120,27 @@ def run(args) -> list[dict]:
     for preset_name in args.presets:
         names = args.encoders or encoders.available()
         for encoder in names:
-            planner = make_planner(preset_name, encoder, device, args.points)
-            obs = history(planner, rng)
+            # the plain path: nn.Conv1d, float32, eager (DP3's math and implementation)
+            plain_planner = make_planner(preset_name, encoder, device, args.points, "torch")
+            obs = history(plain_planner, rng)
             n = args.paper_chunks if preset_name == "paper" else args.chunks
-            plain = chunk_stats(planner, obs, n, device)
-            ref = planner.predict_action_chunk(obs, generator=torch.Generator().manual_seed(0))
+            plain = chunk_stats(plain_planner, obs, n, device)
+            seed0 = torch.Generator().manual_seed
+            ref = plain_planner.predict_action_chunk(obs, generator=seed0(0))
+            state = {k: v.clone() for k, v in plain_planner.state_dict().items()}
+            plain_sps = {}
+            if args.train_steps and encoder in (
+                args.paper_train_encoders if preset_name == "paper" else names
+            ):
+                for bs in sorted({TRAIN_PRESETS[preset_name]["batch_size"], *args.extra_batch}):
+                    plain_sps[bs] = train_throughput(plain_planner, bs, args.train_steps, device)
+            del plain_planner
+            # the default path: the same weights, convolutions as GEMMs
+            planner = make_planner(preset_name, encoder, device, args.points, "gemm")
+            planner.load_state_dict(state)
+            del state
+            gemm = chunk_stats(planner, obs, n, device)
+            gemm_out = planner.predict_action_chunk(obs, generator=seed0(0))
             clouds = torch.as_tensor(
                 np.stack([o["point_cloud"] for o in obs]), dtype=torch.float32, device=device
             )
@@ -140,6 +159,8 @@ def run(args) -> list[dict]:
                 "chunks": n,
                 "fp32_median_ms": 1e3 * statistics.median(plain),
                 "fp32_p95_ms": 1e3 * p95(plain),
+                "gemm_fp32_median_ms": 1e3 * statistics.median(gemm),
+                "gemm_fp32_max_abs_diff": float(np.abs(gemm_out - ref).max()),
                 "encoder_ms": 1e3 * statistics.median(enc),
                 "fast_path": used + ("+compile" if args.compile else ""),
                 "fast_median_ms": 1e3 * statistics.median(fast),
@@ -148,11 +169,11 @@ def run(args) -> list[dict]:
             }
             row["encoder_share"] = row["encoder_ms"] / row["fp32_median_ms"]
             row["speedup"] = row["fp32_median_ms"] / row["fast_median_ms"]
-            train_names = args.paper_train_encoders if preset_name == "paper" else names
-            if args.train_steps and encoder in train_names:
-                for bs in sorted({TRAIN_PRESETS[preset_name]["batch_size"], *args.extra_batch}):
-                    sps = train_throughput(planner, bs, args.train_steps, device)
-                    row[f"train_sps_b{bs}"] = sps
+            for bs, sps in plain_sps.items():
+                row[f"train_sps_torch_b{bs}"] = sps
+                row[f"train_sps_gemm_b{bs}"] = train_throughput(
+                    planner, bs, args.train_steps, device
+                )
             rows.append(row)
             print(json.dumps(row), flush=True)
     return rows
@@ -160,20 +181,23 @@ def run(args) -> list[dict]:
 
 def table(rows: list[dict]) -> str:
     head = (
-        "| preset | encoder | params (U-Net / encoder) | fp32 chunk median / p95 ms | "
-        "encoder ms (share) | fast path | fast median / p95 ms | speed-up | max diff | "
-        "train samples/s |"
+        "| preset | encoder | params (U-Net / encoder) | plain fp32 chunk median / p95 ms | "
+        "encoder ms (share) | GEMM fp32 ms (max diff) | fast path | fast median / p95 ms | speed-up | "
+        "max diff | train samples/s plain -> GEMM |"
     )
-    lines = [head, "|" + "---|" * 10]
+    lines = [head, "|" + "---|" * 11]
     for r in rows:
         train = ", ".join(
-            f"{v:.1f} (b{k.rsplit('b', 1)[1]})" for k, v in r.items() if k.startswith("train_sps")
+            f"b{k.rsplit('b', 1)[1]}: {v:.1f} -> {r[k.replace('torch', 'gemm')]:.1f}"
+            for k, v in r.items()
+            if k.startswith("train_sps_torch")
         )
         lines.append(
             f"| {r['preset']} | {r['encoder']} | {r['params_total'] / 1e6:.2f}M "
             f"({r['params_unet'] / 1e6:.2f}M / {r['params_encoder'] / 1e3:.1f}k) | "
             f"{r['fp32_median_ms']:.1f} / {r['fp32_p95_ms']:.1f} | "
-            f"{r['encoder_ms']:.2f} ({100 * r['encoder_share']:.1f}%) | {r['fast_path']} | "
+            f"{r['encoder_ms']:.2f} ({100 * r['encoder_share']:.1f}%) | "
+            f"{r['gemm_fp32_median_ms']:.1f} ({r['gemm_fp32_max_abs_diff']:.0e}) | {r['fast_path']} | "
             f"{r['fast_median_ms']:.1f} / {r['fast_p95_ms']:.1f} | {r['speedup']:.2f}x | "
             f"{r['fast_max_abs_diff']:.1e} | {train or '-'} |"
         )

@@ -164,6 +164,18 @@ def test_gemm_conv_matches_conv1d():
         torch.testing.assert_close(
             GemmConv1d(conv, torch.float32)(x), conv(x), rtol=1e-5, atol=1e-5
         )
+    # the whole U-Net: same parameters, both convolution paths, forward and gradients
+    args = (4, 20, (16, 32, 64), 5, 8, 16)
+    ref = ConditionalUnet1D(*args, conv_impl="torch")
+    gemm = ConditionalUnet1D(*args, conv_impl="gemm")
+    gemm.load_state_dict(ref.state_dict())
+    x, c, k = torch.randn(2, 16, 4), torch.randn(2, 20), torch.tensor([3, 50])
+    out_ref, out_gemm = ref(x, k, c), gemm(x, k, c)
+    torch.testing.assert_close(out_gemm, out_ref, rtol=1e-5, atol=1e-5)
+    out_ref.square().sum().backward()
+    out_gemm.square().sum().backward()
+    for (name, a), b in zip(ref.named_parameters(), gemm.parameters(), strict=True):
+        torch.testing.assert_close(b.grad, a.grad, rtol=1e-4, atol=1e-5, msg=name)
 
 
 def test_fast_path_matches_fp32_within_tolerance():

@@ -36,6 +36,7 @@ class PlannerConfig:
     kernel_size: int = 5
     n_groups: int = 8
     step_embed_dim: int = 256
+    conv_impl: str = "gemm"  # "torch": nn.Conv1d; "gemm": the same convolutions as matmuls
     # diffusion
     num_train_timesteps: int = 100
     num_inference_steps: int = 10
@@ -90,6 +91,8 @@ class PlannerConfig:
             raise PolicyConfigError(
                 f"prediction_type must be 'sample' or 'epsilon', got {self.prediction_type!r}"
             )
+        if self.conv_impl not in ("torch", "gemm"):
+            raise PolicyConfigError(f"conv_impl must be 'torch' or 'gemm', got {self.conv_impl!r}")
         if self.cloud_normalisation not in CLOUD_NORMALISATIONS:
             raise PolicyConfigError(
                 f"cloud_normalisation must be one of {CLOUD_NORMALISATIONS}, got "

@@ -20,8 +20,38 @@ from torch import nn
 from torch.nn import functional as F
 
 
+def conv1d_gemm(
+    x: torch.Tensor,
+    weight: torch.Tensor,
+    bias: torch.Tensor | None,
+    kernel: int,
+    stride: int,
+    pad: int,
+) -> torch.Tensor:
+    """Conv1d of x (B, C, L) with weight (O, C * k) as one matmul: (B, C, L) -> (B, O, L')."""
+    if kernel == 1 and stride == 1 and pad == 0:
+        return F.linear(x.transpose(1, 2), weight, bias).transpose(1, 2)
+    if pad:
+        x = F.pad(x, (pad, pad))
+    cols = x.unfold(2, kernel, stride)  # (B, C, L', k)
+    b, c, length, k = cols.shape
+    cols = cols.permute(0, 2, 1, 3).reshape(b, length, c * k)
+    return F.linear(cols, weight, bias).transpose(1, 2)
+
+
+class TrainableGemmConv1d(nn.Conv1d):
+    """An nn.Conv1d (same parameters and state-dict keys) whose forward is ``conv1d_gemm``:
+    on CPUs the matmul path is 1.2-3x faster than the native convolution at the U-Net's
+    shapes, forward and backward (benchmarks/planner.py)."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        w = self.weight.reshape(self.out_channels, -1)
+        return conv1d_gemm(x, w, self.bias, self.kernel_size[0], self.stride[0], self.padding[0])
+
+
 class GemmConv1d(nn.Module):
-    """A Conv1d (groups 1, dilation 1) evaluated as unfold + F.linear."""
+    """A frozen Conv1d (groups 1, dilation 1) evaluated as unfold + F.linear, with its
+    weight stored pre-reshaped in the inference dtype."""
 
     def __init__(self, conv: nn.Conv1d, dtype: torch.dtype):
         super().__init__()
@@ -34,14 +64,7 @@ class GemmConv1d(nn.Module):
         self.register_buffer("bias", bias)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:  # (B, C, L) -> (B, O, L')
-        if self.kernel == 1 and self.stride == 1 and self.pad == 0:
-            return F.linear(x.transpose(1, 2), self.weight, self.bias).transpose(1, 2)
-        if self.pad:
-            x = F.pad(x, (self.pad, self.pad))
-        cols = x.unfold(2, self.kernel, self.stride)  # (B, C, L', k)
-        b, c, length, k = cols.shape
-        cols = cols.permute(0, 2, 1, 3).reshape(b, length, c * k)
-        return F.linear(cols, self.weight, self.bias).transpose(1, 2)
+        return conv1d_gemm(x, self.weight, self.bias, self.kernel, self.stride, self.pad)
 
 
 def inference_copy(module: nn.Module, dtype: torch.dtype = torch.bfloat16) -> nn.Module:
@@ -49,7 +72,7 @@ def inference_copy(module: nn.Module, dtype: torch.dtype = torch.bfloat16) -> nn
     net = copy.deepcopy(module).to(dtype).eval()
     for parent in list(net.modules()):
         for name, child in list(parent.named_children()):
-            if type(child) is nn.Conv1d:
+            if type(child) in (nn.Conv1d, TrainableGemmConv1d):
                 setattr(parent, name, GemmConv1d(child, dtype))
     for p in net.parameters():
         p.requires_grad_(False)

@@ -97,6 +97,7 @@ class DP3Planner(nn.Module):
             config.kernel_size,
             config.n_groups,
             config.step_embed_dim,
+            config.conv_impl,
         )
         self.action_normalizer = MinMaxNormalizer(config.action_dim)
         self.state_normalizer = MinMaxNormalizer(config.state_dim)

@@ -19,6 +19,10 @@ import math
 import torch
 from torch import nn
 
+from equivdp3.policy.fast import TrainableGemmConv1d
+
+CONV_IMPLS = {"torch": nn.Conv1d, "gemm": TrainableGemmConv1d}
+
 
 class SinusoidalEmbedding(nn.Module):
     """sinusoid(k)_i = sin(k w_i) for i < D/2, cos(k w_{i-D/2}) after, w_i = 10000^(-i/(D/2-1))."""
@@ -38,9 +42,9 @@ class SinusoidalEmbedding(nn.Module):
 class ConvBlock(nn.Sequential):
     """Conv1d (same padding) -> GroupNorm -> Mish."""
 
-    def __init__(self, c_in: int, c_out: int, kernel: int, groups: int):
+    def __init__(self, c_in: int, c_out: int, kernel: int, groups: int, conv=nn.Conv1d):
         super().__init__(
-            nn.Conv1d(c_in, c_out, kernel, padding=kernel // 2),
+            conv(c_in, c_out, kernel, padding=kernel // 2),
             nn.GroupNorm(groups, c_out),
             nn.Mish(),
         )
@@ -49,12 +53,14 @@ class ConvBlock(nn.Sequential):
 class FiLMResidualBlock(nn.Module):
     """Two ConvBlocks with FiLM (per-channel scale gamma and bias beta) after the first."""
 
-    def __init__(self, c_in: int, c_out: int, film_dim: int, kernel: int, groups: int):
+    def __init__(
+        self, c_in: int, c_out: int, film_dim: int, kernel: int, groups: int, conv=nn.Conv1d
+    ):
         super().__init__()
-        self.first = ConvBlock(c_in, c_out, kernel, groups)
-        self.second = ConvBlock(c_out, c_out, kernel, groups)
+        self.first = ConvBlock(c_in, c_out, kernel, groups, conv)
+        self.second = ConvBlock(c_out, c_out, kernel, groups, conv)
         self.film = nn.Sequential(nn.Mish(), nn.Linear(film_dim, 2 * c_out))
-        self.residual = nn.Conv1d(c_in, c_out, 1) if c_in != c_out else nn.Identity()
+        self.residual = conv(c_in, c_out, 1) if c_in != c_out else nn.Identity()
         self.c_out = c_out
 
     def forward(self, x: torch.Tensor, film: torch.Tensor) -> torch.Tensor:
@@ -65,7 +71,9 @@ class FiLMResidualBlock(nn.Module):
 
 
 class ConditionalUnet1D(nn.Module):
-    """(B, H, A) x step x (B, cond_dim) -> (B, H, A); see the module docstring."""
+    """(B, H, A) x step x (B, cond_dim) -> (B, H, A); see the module docstring.
+    ``conv_impl`` "torch" uses nn.Conv1d, "gemm" the same layers evaluated as matmuls
+    (identical parameters; outputs agree to float32 rounding)."""
 
     def __init__(
         self,
@@ -75,8 +83,12 @@ class ConditionalUnet1D(nn.Module):
         kernel: int = 5,
         groups: int = 8,
         step_embed_dim: int = 256,
+        conv_impl: str = "gemm",
     ):
         super().__init__()
+        if conv_impl not in CONV_IMPLS:
+            raise ValueError(f"conv_impl must be one of {sorted(CONV_IMPLS)}, got {conv_impl!r}")
+        conv = CONV_IMPLS[conv_impl]
         d = step_embed_dim
         self.step_embedding = nn.Sequential(
             SinusoidalEmbedding(d), nn.Linear(d, 4 * d), nn.Mish(), nn.Linear(4 * d, d)
@@ -91,29 +103,29 @@ class ConditionalUnet1D(nn.Module):
             self.down.append(
                 nn.ModuleList(
                     [
-                        FiLMResidualBlock(c_in, c_out, film, kernel, groups),
-                        FiLMResidualBlock(c_out, c_out, film, kernel, groups),
-                        nn.Identity() if last else nn.Conv1d(c_out, c_out, 3, 2, 1),
+                        FiLMResidualBlock(c_in, c_out, film, kernel, groups, conv),
+                        FiLMResidualBlock(c_out, c_out, film, kernel, groups, conv),
+                        nn.Identity() if last else conv(c_out, c_out, 3, 2, 1),
                     ]
                 )
             )
         c_mid = down_dims[-1]
         self.mid = nn.ModuleList(
-            [FiLMResidualBlock(c_mid, c_mid, film, kernel, groups) for _ in range(2)]
+            [FiLMResidualBlock(c_mid, c_mid, film, kernel, groups, conv) for _ in range(2)]
         )
         self.up = nn.ModuleList()
         for c_in, c_out in reversed(pairs[1:]):
             self.up.append(
                 nn.ModuleList(
                     [
-                        FiLMResidualBlock(2 * c_out, c_in, film, kernel, groups),
-                        FiLMResidualBlock(c_in, c_in, film, kernel, groups),
+                        FiLMResidualBlock(2 * c_out, c_in, film, kernel, groups, conv),
+                        FiLMResidualBlock(c_in, c_in, film, kernel, groups, conv),
                         nn.ConvTranspose1d(c_in, c_in, 4, 2, 1),
                     ]
                 )
             )
         c0 = down_dims[0]
-        self.head = nn.Sequential(ConvBlock(c0, c0, kernel, groups), nn.Conv1d(c0, action_dim, 1))
+        self.head = nn.Sequential(ConvBlock(c0, c0, kernel, groups, conv), conv(c0, action_dim, 1))
 
     def film_input(self, steps: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
         """f = [e(k); c] for a batch; steps (B,) or a scalar broadcast over the batch."""
