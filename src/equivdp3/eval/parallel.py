@@ -91,7 +91,10 @@ def _worker_main(spec: WorkerSpec, tasks, results, parent_pid: int) -> None:
     try:
         while True:
             episode = tasks.get()
-            if episode is None or os.getppid() != parent_pid:
+            if os.getppid() != parent_pid:  # the parent was killed: nobody reads results
+                results.cancel_join_thread()
+                return
+            if episode is None:
                 return
             try:
                 record = worker.run(episode)
