@@ -114,7 +114,12 @@ class AttemptRunner:
 
     # ---- one attempt ------------------------------------------------------------------
     def run(self, attempt: int) -> Attempt:
+        """Attempt ``attempt``: its scene and random stream come from ``(seed, attempt)``."""
         scene_seed, rng = attempt_seeds(self.seed, attempt)
+        return self.execute(scene_seed, rng, attempt=attempt)
+
+    def execute(self, scene_seed: int, rng: np.random.Generator, attempt: int = -1) -> Attempt:
+        """Stitch and execute one episode in the scene of ``scene_seed``."""
         obs, _ = self.env.reset(seed=scene_seed, capture_cloud=False)
         ex = _Execution(self.env, obs)
         priv = self.env.privileged()

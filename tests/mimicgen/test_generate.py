@@ -1,0 +1,162 @@
+"""Real Task 2 generation runs: identity of a re-targeted source, success filter, valid stores,
+resume after a real kill, worker-count independence, determinism."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from equivdp3.data import ReplayDataset, WindowDataset, validate
+from equivdp3.mimicgen.annotation import subtasks_for
+from equivdp3.mimicgen.config import EpisodeConfig, GenerateConfig
+from equivdp3.mimicgen.episode import AttemptRunner
+from equivdp3.mimicgen.exceptions import MimicGenError
+from equivdp3.mimicgen.generate import generate
+from equivdp3.mimicgen.sources import load_sources, make_sources
+
+TASK = "pick_place"
+
+
+@pytest.fixture(scope="module")
+def sources_path(tmp_path_factory):
+    path = tmp_path_factory.mktemp("mimicgen") / "sources.zarr"
+    assert make_sources(TASK, path, 2) == 2
+    return path
+
+
+@pytest.fixture(scope="module")
+def env():
+    from equivdp3 import sim
+
+    return sim.make(TASK)
+
+
+@pytest.fixture(scope="module")
+def reference(sources_path, tmp_path_factory):
+    """An uninterrupted 2-episode run (seed 0, one process)."""
+    out = tmp_path_factory.mktemp("mimicgen") / "reference.zarr"
+    report = generate(GenerateConfig(TASK, sources_path, out, n=2, progress=False))
+    return out, report
+
+
+def _arrays(path):
+    ds = ReplayDataset.open(path)
+    data, ends = ds.load(range(ds.n_episodes))
+    return data, ends, ds.episode_meta, ds.attrs["generation"]
+
+
+def test_same_scene_reproduces_the_source_exactly(sources_path, env):
+    """Re-targeting to the source's own scene (objects where they were), without noise or
+    interpolation, gives back the source's commands at every step, and succeeds."""
+    source = load_sources(sources_path, TASK)[0]
+    config = EpisodeConfig(noise=0.0, interpolation_steps=0, tail_steps=0)
+    runner = AttemptRunner(env, [source], subtasks_for(TASK), config)
+    attempt = runner.execute(source.meta["seed"], np.random.default_rng(0))
+    assert attempt.success
+    assert attempt.n_steps == source.n_steps
+    np.testing.assert_allclose(attempt.commands, source.commands, atol=1e-6)  # float32 store
+
+
+def test_attempts_are_deterministic_and_seeded(sources_path, env):
+    sources = load_sources(sources_path, TASK)
+    runner = AttemptRunner(env, sources, subtasks_for(TASK), seed=0)
+    a, b = runner.run(3), runner.run(3)
+    np.testing.assert_array_equal(a.commands, b.commands)
+    np.testing.assert_array_equal(a.states, b.states)
+    c = AttemptRunner(env, sources, subtasks_for(TASK), seed=1).run(3)
+    assert c.scene_seed != a.scene_seed
+    assert a.env_meta["box_start"] != c.env_meta["box_start"]
+
+
+def test_generation_keeps_successes_and_writes_a_valid_store(reference):
+    out, report = reference
+    assert report.complete and report.episodes == 2
+    ds = validate(out)  # the planner's validator: shapes, episode_ends, finite values
+    assert ds.num_points == 1024 and ds.state_dim == 28 and ds.action_dim == 23
+    gen = ds.attrs["generation"]
+    assert gen["attempts"] == report.attempts and gen["successes"] == 2
+    kept = [m["attempt"] for m in ds.episode_meta]
+    assert kept == [a for a, ok, _, _ in gen["attempt_log"] if ok]
+    for i, meta in enumerate(ds.episode_meta):
+        start, stop = ds.episode_bounds(i)
+        assert meta["n_steps"] == stop - start
+        assert meta["subgoals"]["place"] == stop - start  # ends at the success step
+        assert [s["name"] for s in meta["subtasks"]] == [s.name for s in subtasks_for(TASK)]
+    assert ds.attrs["generator"] == "equivdp3.mimicgen" and ds.attrs["task"] == TASK
+    assert len(ds.attrs["sources"]["names"]) == 2
+    data, ends = ds.load(range(ds.n_episodes))
+    windows = WindowDataset(data, ends, horizon=16, n_obs_steps=2, n_action_steps=8)
+    batch = windows.batch(np.array([0, len(windows) - 1]))
+    assert tuple(batch["point_cloud"].shape) == (2, 2, 1024, 3)
+    assert tuple(batch["action"].shape) == (2, 16, 23)
+
+
+def test_failed_attempts_are_not_kept(sources_path, tmp_path):
+    out = tmp_path / "fail.zarr"
+    config = GenerateConfig(
+        TASK,
+        sources_path,
+        out,
+        n=1,
+        max_attempts=2,
+        env_options={"max_steps": 120},
+        progress=False,
+    )
+    report = generate(config)
+    assert not report.complete and report.episodes == 0 and report.attempts == 2
+    assert report.failures == {"timeout": 2}
+    import zarr
+
+    root = zarr.open_group(str(out), mode="r")
+    assert root["meta/episode_ends"].shape == (0,)  # nothing kept
+    assert [entry[1:3] for entry in root.attrs["generation"]["attempt_log"]] == [
+        [False, "timeout"],
+        [False, "timeout"],
+    ]
+
+
+def test_resume_after_kill_gives_the_same_dataset(sources_path, reference, tmp_path):
+    """Kill a real `equivdp3 generate` after its first episode, resume it with two workers:
+    the store equals the uninterrupted one-process run (no duplicates, same order)."""
+    out = tmp_path / "killed.zarr"
+    cmd = [
+        sys.executable, "-m", "equivdp3.cli", "generate", "--task", TASK,
+        "--sources", str(sources_path), "--out", str(out), "--n", "2", "--no-progress",
+    ]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if out.exists():
+                try:
+                    if ReplayDataset.open(out).n_episodes >= 1:
+                        break
+                except Exception:  # the store is being created
+                    pass
+            time.sleep(0.05)
+        assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    assert ReplayDataset.open(out).n_episodes == 1
+    with pytest.raises(MimicGenError, match="already exists"):
+        generate(GenerateConfig(TASK, sources_path, out, n=2, progress=False))
+    with pytest.raises(MimicGenError, match="other settings"):
+        generate(GenerateConfig(TASK, sources_path, out, n=2, seed=1, resume=True, progress=False))
+    report = generate(
+        GenerateConfig(TASK, sources_path, out, n=2, resume=True, workers=2, progress=False)
+    )
+    assert report.complete and report.new_episodes == 1
+    ref_data, ref_ends, ref_meta, ref_gen = _arrays(reference[0])
+    data, ends, meta, gen = _arrays(out)
+    np.testing.assert_array_equal(ends, ref_ends)
+    for key in ("point_cloud", "state", "action"):
+        np.testing.assert_array_equal(data[key], ref_data[key])
+    assert meta == ref_meta and gen == ref_gen
