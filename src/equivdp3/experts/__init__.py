@@ -13,7 +13,10 @@ EXPERTS: dict[str, str] = {
 
 
 def make(task: str, env, **options):
+    """The scripted expert for ``task`` driving ``env`` (options go to its constructor)."""
+    from equivdp3.experts.exceptions import UnknownExpert
+
     if task not in EXPERTS:
-        raise KeyError(f"no expert for task {task!r}; experts exist for {sorted(EXPERTS)}")
+        raise UnknownExpert(f"no expert for task {task!r}; experts exist for {sorted(EXPERTS)}")
     module, attr = EXPERTS[task].split(":")
     return getattr(importlib.import_module(module), attr)(env, **options)

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from equivdp3.experts.exceptions import ExpertError
 from equivdp3.experts.segments import Segment, SegmentExpert
 from equivdp3.sim import transforms as tf
 
@@ -49,7 +50,7 @@ class PickPlaceExpertConfig:
     def __post_init__(self) -> None:
         for name in ("pre", "squeeze", "above", "lift", "clearance", "open", "retreat"):
             if getattr(self, name) < 0:
-                raise ValueError(f"PickPlaceExpertConfig.{name} must be >= 0")
+                raise ExpertError(f"PickPlaceExpertConfig.{name} must be >= 0")
 
 
 def _wrists(x: float, half_gap: float, z: float) -> tuple[np.ndarray, np.ndarray]:

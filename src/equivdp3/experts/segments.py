@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from equivdp3.experts.exceptions import ExpertError
 from equivdp3.sim import transforms as tf
 from equivdp3.spec import COMMAND_DIM, Command
 
@@ -43,12 +44,12 @@ class Segment:
 
     def __post_init__(self) -> None:
         if self.steps < 1 or self.hold < 0:
-            raise ValueError(
+            raise ExpertError(
                 f"segment {self.name}: steps >= 1 and hold >= 0, got {self.steps}, {self.hold}"
             )
         for name in ("frame_T_left", "frame_T_right"):
             if np.asarray(getattr(self, name)).shape != (4, 4):
-                raise ValueError(f"segment {self.name}: {name} must be 4x4")
+                raise ExpertError(f"segment {self.name}: {name} must be 4x4")
 
     @property
     def length(self) -> int:
@@ -97,7 +98,7 @@ class SegmentExpert:
 
     def __init__(self, env, n_action_steps: int = 1, base_height: float = 0.793) -> None:
         if n_action_steps < 1:
-            raise ValueError(f"n_action_steps must be >= 1, got {n_action_steps}")
+            raise ExpertError(f"n_action_steps must be >= 1, got {n_action_steps}")
         self.env = env
         self.n_action_steps = n_action_steps
         self.base_height = base_height
