@@ -11,9 +11,10 @@ start height), ``place`` (success).
 
 Geometry (world frame = pelvis frame at reset, the pelvis at z = 0.793) was chosen from IK
 reachability with level wrists: at x about 0.2 m the hands reach y in [-0.39, 0.39] for
-z in [0.13, 0.25] above the pelvis. The box is tall (0.24 m) so the palms grasp it 0.13 m above the pelvis, the bin's
-walls are low (0.035 m) so the right palm, beside the box, clears them, and the box is lowered
-into the bin at the height it was picked from.
+z in [0.13, 0.25] above the pelvis. The box is tall (0.24 m) so the palms grasp it 0.13 m
+above the pelvis, the bin's walls are low (0.035 m) so the right palm, beside the box, clears
+them, and the box is lowered into the bin at the height it was picked from. The arms start
+raised above the table (``ready_left_wrist``); the waist is stiffened (``waist_gains``).
 """
 
 from __future__ import annotations
