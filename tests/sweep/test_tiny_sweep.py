@@ -8,20 +8,22 @@ import json
 
 import pytest
 
+from equivdp3.io import read_jsonl
 from equivdp3.sweep.grid import load_grid
 from equivdp3.sweep.launchers import make_launcher
+from equivdp3.sweep.plan import plan
 from equivdp3.sweep.run import run_sweep
+from equivdp3.sweep.train_bridge import run_train
 
 TRAIN = {
-    "epochs": 1,
-    "max_steps": 2,
-    "batch_size": 4,
+    "epochs": 2,
+    "batch_size": 16,
     "policy": {"down_dims": [32, 64], "step_embed_dim": 32},
 }
 
 
-def _sweep_and_report(tmp_path, tiny_grid, dataset, launcher, encoder, experts):
-    grid = load_grid(
+def _grid(tmp_path, tiny_grid, dataset, encoder, experts):
+    return load_grid(
         tiny_grid(
             tmp_path / "g.yaml",
             dataset,
@@ -32,6 +34,10 @@ def _sweep_and_report(tmp_path, tiny_grid, dataset, launcher, encoder, experts):
             train=TRAIN,
         )
     )
+
+
+def _sweep_and_report(tmp_path, tiny_grid, dataset, launcher, encoder, experts):
+    grid = _grid(tmp_path, tiny_grid, dataset, encoder, experts)
     out = tmp_path / "sweep"
     result = run_sweep(grid, launcher, out)
     assert all(o["ok"] for o in result.outcomes), result.outcomes
@@ -57,13 +63,21 @@ def _sweep_and_report(tmp_path, tiny_grid, dataset, launcher, encoder, experts):
     return out, result
 
 
-def test_tiny_sweep_local_then_rerun_skips(tmp_path, tiny_grid, expert_dataset):
+def test_tiny_sweep_local_resumes_training_then_rerun_skips(tmp_path, tiny_grid, expert_dataset):
+    # a training run interrupted after its first epoch, as a killed sweep leaves it
+    grid = _grid(tmp_path, tiny_grid, expert_dataset, "pointnet", experts=True)
+    train_job = plan(grid, tmp_path / "sweep", tmp_path)[0].jobs[0]
+    run_train(train_job, stop_after_epochs=1)
+    assert not train_job.is_done()
+
     launcher = make_launcher("local", jobs=2)
     out, result = _sweep_and_report(
         tmp_path, tiny_grid, expert_dataset, launcher, "pointnet", experts=True
     )
     ran = {k: v for o in result.outcomes for k, v in o["jobs"].items()}
     assert ran["train/pick_place/pointnet/n2/seed0"] == "ran"
+    log = read_jsonl(out / "runs/pick_place/pointnet/n2/seed0/train_log.jsonl")
+    assert [r["epoch"] for r in log] == [1, 2]  # resumed at epoch 2, nothing trained twice
     again = run_sweep(load_grid(tmp_path / "g.yaml"), launcher, out)
     assert again.outcomes == [] and again.status.finished
 
