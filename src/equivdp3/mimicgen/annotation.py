@@ -47,11 +47,13 @@ class SubtaskSpec:
 
 @dataclass(frozen=True)
 class SubtaskSpan:
-    """Where a subtask lies in one source episode: command indices ``[start, stop)``."""
+    """Where a subtask lies in one source episode: command indices ``[start, stop)``, and
+    its expert segments as ``(name, start, stop)`` (navigation re-targets each one's end)."""
 
     spec: SubtaskSpec
     start: int
     stop: int
+    segments: tuple[tuple[str, int, int], ...] = ()
 
 
 # Task 2 (fixed base): the expert's own subtasks (experts/pick_place.py).
@@ -118,7 +120,12 @@ def annotate(
                 f"subtask {spec.name!r} is empty in the source (steps {start}..{stop}): the "
                 "source episode ended before it; use successful, complete source episodes"
             )
-        spans.append(SubtaskSpan(spec, start, stop))
+        bounds, seg_start = [], start
+        for entry in log[i:j]:
+            seg_stop = stop if entry is log[j - 1] else min(int(entry[3]), n_steps)
+            bounds.append((str(entry[0]), seg_start, max(seg_stop, seg_start)))
+            seg_start = max(seg_stop, seg_start)
+        spans.append(SubtaskSpan(spec, start, stop, tuple(bounds)))
         start, i = stop, j
     if i != len(log):
         raise AnnotationError(

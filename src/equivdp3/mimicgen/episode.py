@@ -140,7 +140,7 @@ class AttemptRunner:
             if spec.kind == "arm":
                 self._run_arm(ex, spec, src, world_T_obj_new, rng)
             else:
-                self._run_navigation(ex, spec, src, world_T_obj_new)
+                self._run_navigation(ex, spec, src, world_T_obj_new, rng)
             subtasks.append({"name": spec.name, "source": src.name, "start": start, "stop": ex.t})
         for _ in range(self.config.tail_steps):
             if ex.done:
@@ -210,19 +210,23 @@ class AttemptRunner:
             out[sl] = -q if q[0] < 0 else q
         return out
 
-    def _run_navigation(self, ex: _Execution, spec, src: SourceDemo, world_T_obj_new) -> None:
+    def _run_navigation(self, ex: _Execution, spec, src: SourceDemo, world_T_obj_new, rng) -> None:
+        """Walk through the source's stances of this subtask, one per expert segment, each
+        re-targeted with the reference object's pose at the subtask's start (navigation.py).
+        The frozen ``pelvis`` frame and the live object frames are the new scene's."""
         from equivdp3.mimicgen.navigation import StanceWalker
 
         if self._navigator is None:
             self._navigator = StanceWalker(self.env)
         span = src.span(spec.name)
         world_T_obj_src = src.frame_pose(spec.frame, span.start)
-        goal = rt.retarget_stance(
-            world_T_obj_new, world_T_obj_src, src.world_T_pelvis[span.stop - 1]
-        )
-        hold = src.commands[span.stop - 1].copy()  # wrists held in the pelvis frame
+        hold = self._last_command.copy()
         hold[C.BASE_VEL] = 0.0
-        self._navigator.walk(ex, goal, hold)
+        for name, _start, stop in span.segments:
+            if ex.done:
+                return
+            nav = self._navigator.retargeted(name, spec.frame, src, world_T_obj_src, stop)
+            self._navigator.walk(ex, nav, hold, lambda cmd: self._noisy(cmd, rng, final=True))
         self._last_command = hold
         priv = self.env.privileged()
         last = rt.command_wrists_world(hold[None], priv["world_T_pelvis"][None])
