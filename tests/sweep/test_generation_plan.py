@@ -31,14 +31,29 @@ def test_generate_recipe_planned_and_done_by_episode_count(tmp_path, tiny_grid, 
         st = sweep_status(chains, state_dir_of(tmp_path / "out"))
         assert st.states["generate/pick_place"] == state
         assert st.states["train/pick_place/pointnet/n2/seed0"] == "pending"
-    with pytest.raises(GridError, match="'n'"):
-        load_grid(
-            tiny_grid(
-                tmp_path / "bad.yaml",
-                expert_dataset,
-                tasks={"pick_place": {"dataset": "x.zarr", "generate": {"sources": "s.zarr"}}},
+    for recipe, needle in (({"sources": "s.zarr"}, "'recipe'"), ({"n": 3}, "'sources'")):
+        with pytest.raises(GridError, match=needle):
+            load_grid(
+                tiny_grid(
+                    tmp_path / "bad.yaml",
+                    expert_dataset,
+                    tasks={"pick_place": {"dataset": "x.zarr", "generate": recipe}},
+                )
             )
-        )
+    # a named recipe: its episode count, and it must make this task's data
+    named = {
+        "pick_place": {
+            "dataset": str(expert_dataset),
+            "generate": {"recipe": "pick_place", "sources": "s.zarr"},
+        }
+    }
+    grid = load_grid(tiny_grid(tmp_path / "r.yaml", expert_dataset, tasks=named))
+    job = plan_all(grid, lau, tmp_path / "out", tmp_path)[0].jobs[0]
+    assert job.n == 360 and job.options == {"recipe": "pick_place"}
+    named["pick_place"]["generate"]["recipe"] = "loco_manip"
+    grid = load_grid(tiny_grid(tmp_path / "r.yaml", expert_dataset, tasks=named))
+    with pytest.raises(GridError, match="loco_manip"):
+        plan_all(grid, lau, tmp_path / "out", tmp_path)
 
 
 def test_missing_dataset_stops_before_launch(tmp_path, tiny_grid):
@@ -46,3 +61,22 @@ def test_missing_dataset_stops_before_launch(tmp_path, tiny_grid):
     with pytest.raises(DatasetMissing, match="absent.zarr"):
         run_sweep(grid, make_launcher("local"), tmp_path / "out")
     assert not (tmp_path / "out" / "runs").exists()
+
+
+def test_sweep_generates_a_missing_dataset_first(tmp_path, tiny_grid):
+    from equivdp3.data.store import ReplayDataset
+
+    recipe = {"sources": "src.zarr", "n": 1, "make_sources": 1, "seed": 0}
+    grid = load_grid(
+        tiny_grid(
+            tmp_path / "g.yaml",
+            tmp_path / "pp.zarr",
+            conditions=["id"],
+            tasks={"pick_place": {"dataset": "pp.zarr", "generate": recipe}},
+        )
+    )
+    result = run_sweep(grid, make_launcher("local"), tmp_path / "out", data_root=tmp_path)
+    assert all(o["ok"] for o in result.outcomes), result.outcomes
+    assert [o["chain"] for o in result.outcomes] == ["generate/pick_place", "pick_place/expert"]
+    assert ReplayDataset.open(tmp_path / "pp.zarr").n_episodes == 1
+    assert result.status.finished

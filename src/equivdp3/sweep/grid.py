@@ -23,16 +23,18 @@ ENCODERS = ("equivdp3", "pointnet", "pointnet_aug", "dgcnn", "pct", "blind")
 CONDITIONS = ("id", "ood", "camera")
 RUNNERS = ("sync", "threaded")
 BUILTIN_GRIDS = ("paper", "cpu")
-# equivdp3.mimicgen GenerateConfig fields a recipe may set (task and out come from the grid)
+# options of equivdp3.mimicgen.generate.run_command (what `equivdp3 generate` takes) a
+# recipe may set; the task's dataset path is its --out
 GENERATE_KEYS = {
+    "recipe",
     "sources",
     "n",
+    "make_sources",
+    "source_seed",
+    "condition",
     "seed",
     "workers",
-    "condition",
     "max_attempts",
-    "env_options",
-    "episode",
 }
 
 
@@ -53,16 +55,29 @@ class TaskData:
             g = self.generate
             if not isinstance(g, dict) or not isinstance(g.get("sources"), str):
                 raise GridError(
-                    "task 'generate' must be a mapping with 'sources' (the source-demo store) "
-                    f"and 'n' (episodes to generate), got {g!r}"
+                    "task 'generate' must be a mapping with 'sources' (the source-demo store, "
+                    f"recorded first if short) and 'recipe' or 'n', got {g!r}"
                 )
-            if not _posint(g.get("n")):
-                raise GridError(f"task 'generate': 'n' must be a positive int, got {g.get('n')!r}")
             unknown = set(g) - GENERATE_KEYS
             if unknown:
                 raise GridError(
                     f"task 'generate': unknown keys {sorted(unknown)}; known: {sorted(GENERATE_KEYS)}"
                 )
+            if "n" in g and not _posint(g["n"]):
+                raise GridError(f"task 'generate': 'n' must be a positive int, got {g['n']!r}")
+            if "n" not in g and "recipe" not in g:
+                raise GridError("task 'generate' needs 'recipe' (pick_place, loco_manip) or 'n'")
+
+    def episodes_to_generate(self) -> int:
+        """The recipe's episode count (``n`` overrides the named recipe's)."""
+        if "n" in self.generate:
+            return int(self.generate["n"])
+        from equivdp3.mimicgen.recipes import get_recipe
+
+        try:
+            return get_recipe(self.generate["recipe"]).n_episodes
+        except ValueError as e:
+            raise GridError(f"task 'generate': {e}") from None
 
     def sources_path(self, data_root: Path) -> Path:
         p = Path(self.generate["sources"]).expanduser()

@@ -109,8 +109,9 @@ class EvalJob:
 
 @dataclass(frozen=True)
 class GenerateJob:
-    """Make a task's dataset with ``equivdp3.mimicgen`` from the grid's recipe (resuming a
-    partial store); finished once the store holds ``n`` episodes."""
+    """Make a task's dataset as ``equivdp3 generate`` does (``mimicgen.generate.run_command``:
+    a named recipe, recording its expert sources first when the source store is short),
+    resuming a partial store; finished once the store holds ``n`` episodes."""
 
     task: str
     dataset: str
@@ -130,23 +131,20 @@ class GenerateJob:
         return ReplayDataset.open(self.dataset).n_episodes >= self.n
 
     def run(self) -> None:
-        from equivdp3.mimicgen.config import EpisodeConfig, GenerateConfig
-        from equivdp3.mimicgen.generate import generate
+        from equivdp3.mimicgen.generate import run_command
         from equivdp3.sweep.exceptions import JobFailed
 
         options = dict(self.options)
-        if "episode" in options:
-            options["episode"] = EpisodeConfig(**options["episode"])
-        report = generate(
-            GenerateConfig(
-                task=self.task,
-                sources=Path(self.sources),
-                out=Path(self.dataset),
-                n=self.n,
-                resume=True,
-                progress=False,
-                **options,
-            )
+        recipe = options.pop("recipe", None)
+        report = run_command(
+            sources=Path(self.sources),
+            out=Path(self.dataset),
+            task=None if recipe else self.task,
+            n=self.n,
+            recipe=recipe,
+            resume=Path(self.dataset).exists(),
+            progress=False,
+            **options,
         )
         if not report.complete:
             raise JobFailed(f"generation of {self.dataset} stopped short: {report.summary()}")

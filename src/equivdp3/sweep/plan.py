@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from equivdp3.sweep.exceptions import DatasetMissing
+from equivdp3.sweep.exceptions import DatasetMissing, GridError
 from equivdp3.sweep.grid import Grid
 from equivdp3.sweep.jobs import (
     Chain,
@@ -95,12 +95,21 @@ def plan_generation(grid: Grid, data_root: Path, num_cpus: float = 1.0) -> list[
     for task, data in grid.tasks.items():
         if not data.generate:
             continue
+        recipe = data.generate.get("recipe")
+        if recipe is not None:
+            from equivdp3.mimicgen.recipes import get_recipe
+
+            if get_recipe(recipe).task != task:
+                raise GridError(
+                    f"tasks.{task}.generate names recipe {recipe!r}, which makes "
+                    f"{get_recipe(recipe).task!r} data; use the {task!r} recipe"
+                )
         options = {k: v for k, v in data.generate.items() if k not in ("sources", "n")}
         job = GenerateJob(
             task=task,
             dataset=str(data.dataset_path(Path(data_root))),
             sources=str(data.sources_path(Path(data_root))),
-            n=int(data.generate["n"]),
+            n=data.episodes_to_generate(),
             options=options,
         )
         chains.append(Chain(f"generate/{task}", (job,), num_cpus, 0.0))
