@@ -6,11 +6,16 @@
 # paper's 100 epochs would take days here. A smoke-scale grid, not a replication.
 name: cpu
 preset: cpu
+# Datasets: the paper's recipes cut to 40 generated episodes (enough for a 90% training
+# split holding budget 10); generation is deterministic and resumable, so the paper grid
+# later extends the same stores to the full recipe.
 tasks:
   loco_manip:
     dataset: data/loco_manip.zarr   # relative to --data-root (default: the current directory)
+    generate: {recipe: loco_manip, n: 40, sources: data/sources/loco_manip.zarr, workers: 2}
   pick_place:
     dataset: data/pick_place.zarr
+    generate: {recipe: pick_place, n: 40, sources: data/sources/pick_place.zarr, workers: 2}
 encoders: [equivdp3, pointnet, blind]
 budgets: [5, 10]
 seeds: [42]
