@@ -8,6 +8,7 @@ from typer.testing import CliRunner
 
 from equivdp3.cli import app
 from equivdp3.encoders.invariance import (
+    ALL_ROWS,
     DEFAULT_ROWS,
     encoder_table,
     format_results,
@@ -40,7 +41,7 @@ def test_pointnet_is_not_invariant(results):
 
 
 def test_other_baselines_run_and_are_not_invariant():
-    rows = tuple(r for r in DEFAULT_ROWS if r[1] in ("dgcnn", "pct", "pointnet_aug"))
+    rows = tuple(r for r in ALL_ROWS if r[1] in ("dgcnn", "pct", "pointnet_aug"))
     out = run_invariance_check(trials=2, num_points=64, seed=1, rows=rows)
     assert [r.label for r in out] == ["PointNet+Aug", "DGCNN", "PCT"]
     for r in out:

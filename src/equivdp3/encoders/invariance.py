@@ -20,15 +20,20 @@ from equivdp3.encoders.synthetic import random_scales, random_translations, stru
 
 GROUPS = ("rotation", "translation", "scale")
 
-# (row label as in the paper, registry name, config). The first two and the last are the
-# paper's rows; the others are this project's extra baselines.
+# (row label as in the paper, registry name, config). The default rows are the paper's three
+# plus PointNet+Aug (in eval mode the PointNet network itself: augmentation gives no invariance
+# by construction); DGCNN and PCT cost ~20x more per cloud on a CPU, so they are in ALL_ROWS.
 DEFAULT_ROWS: tuple[tuple[str, str, dict], ...] = (
     ("EquivDP3 (ours)", "equivdp3", {}),
     ("PointNet", "pointnet", {}),
     ("PointNet+Aug", "pointnet_aug", {}),
+    ("Ours, no LayerNorm", "equivdp3", {"layernorm": False}),
+)
+ALL_ROWS: tuple[tuple[str, str, dict], ...] = (
+    *DEFAULT_ROWS[:3],
     ("DGCNN", "dgcnn", {}),
     ("PCT", "pct", {}),
-    ("Ours, no LayerNorm", "equivdp3", {"layernorm": False}),
+    DEFAULT_ROWS[3],
 )
 
 PAPER_PARAMETERS = {
