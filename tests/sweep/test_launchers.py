@@ -79,3 +79,26 @@ def test_status_reports_failed_and_stale(tmp_path, tiny_grid):
     st = sweep_status(chains, state)
     assert st.states == {keys[0]: "failed", keys[1]: "stale"}
     assert st.counts("eval")["failed"] == 1 and "boom" in st.format()
+
+
+def test_failed_job_is_recorded_and_blocks_its_chain(tmp_path, tiny_grid, expert_dataset):
+    from equivdp3.sweep.chain import run_chain
+
+    # a grid that files the pick_place dataset under loco_manip: its training must refuse
+    grid = load_grid(
+        tiny_grid(
+            tmp_path / "g.yaml",
+            expert_dataset,
+            tasks={"loco_manip": {"dataset": str(expert_dataset)}},
+            encoders=["blind"],
+            experts=False,
+        )
+    )
+    out = tmp_path / "sweep"
+    chain = plan(grid, out, tmp_path)[0]
+    outcome = run_chain(chain, str(state_dir_of(out)))
+    assert not outcome["ok"] and "holds task 'pick_place'" in outcome["error"]
+    assert list(outcome["jobs"].values()) == ["failed", "blocked", "blocked"]
+    st = sweep_status([chain], state_dir_of(out))
+    assert st.counts("train")["failed"] == 1 and st.counts("eval")["pending"] == 2
+    assert "holds task 'pick_place'" in st.format()

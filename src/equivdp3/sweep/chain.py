@@ -34,11 +34,11 @@ def run_chain(chain: Chain, state_dir: str, threads: int | None = None) -> dict[
     state = Path(state_dir)
     jobs: dict[str, str] = {}
     for i, job in enumerate(chain.jobs):
-        if job.is_done():
-            jobs[job.key] = "skipped"
-            continue
-        write_marker(state, job.key, "running")
         try:
+            if job.is_done():
+                jobs[job.key] = "skipped"
+                continue
+            write_marker(state, job.key, "running")
             job.run()
         except BaseException as e:  # recorded, then re-raised if it is a signal or exit
             write_marker(state, job.key, "failed", error=repr(e), traceback=traceback.format_exc())

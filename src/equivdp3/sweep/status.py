@@ -52,7 +52,12 @@ def sweep_status(chains: list[Chain], state_dir: Path) -> SweepStatus:
     errors: dict[str, str] = {}
     for chain in chains:
         for job in chain.jobs:
-            if job.is_done():
+            try:
+                done = job.is_done()
+            except Exception as e:  # a job that cannot even be inspected is a failed one
+                states[job.key], errors[job.key] = "failed", repr(e)
+                continue
+            if done:
                 states[job.key] = "done"
                 continue
             marker = read_marker(state_dir, job.key)
