@@ -106,6 +106,8 @@ def test_kill_resume_matches_uninterrupted_and_foreign_logs_are_refused(policies
         _cfg("expert", out),
         _cfg(policy, out, condition="ood"),
         _cfg(policy, out, seed=6),
+        _cfg(policy, out, runner="threaded"),
+        _cfg(policy, out, max_steps=MAX_STEPS + 8),
     ):
         with pytest.raises(RecordMismatch):
             evaluate(cfg)

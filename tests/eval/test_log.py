@@ -54,6 +54,7 @@ def test_log_roundtrip_and_torn_tail(tmp_path):
         ("condition", "ood", "condition"),
         ("task", "loco_manip", "task"),
         ("seed", 12345, "--seed"),
+        ("runner", "threaded", "runner"),
     ],
 )
 def test_foreign_record_is_refused(tmp_path, field, value, needle):

@@ -49,7 +49,8 @@ def evaluate(cfg: EvalConfig) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     with OutputLock(out):
         pid = target.policy_id()
-        log = EpisodeLog(out / LOG_NAME, LogIdentity(target.task, cfg.condition, pid, cfg.seed))
+        ident = LogIdentity(target.task, cfg.condition, pid, cfg.seed, cfg.runner, cfg.max_steps)
+        log = EpisodeLog(out / LOG_NAME, ident)
         done = log.load()
         todo = [i for i in range(cfg.episodes) if i not in done]
         spec = WorkerSpec(

@@ -11,13 +11,14 @@ duplicated episode index is refused, so a resumed log has no lost and no duplica
 from __future__ import annotations
 
 import fcntl
+import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
 
 from equivdp3.eval.exceptions import EvalLocked, RecordMismatch
 from equivdp3.eval.seeds import episode_seeds
-from equivdp3.io import append_jsonl, read_jsonl
+from equivdp3.io import append_jsonl, atomic_write_json, read_jsonl
 from equivdp3.records import EpisodeRecord
 
 
@@ -27,6 +28,8 @@ class LogIdentity:
     condition: str
     policy_id: str
     seed: int  # the evaluation seed the episode seeds derive from
+    runner: str = "sync"
+    max_steps: int | None = None  # a smoke cap; kept in ``log_spec.json`` beside the log
 
 
 class EpisodeLog:
@@ -38,12 +41,21 @@ class EpisodeLog:
         """The episodes already logged, by index; raises RecordMismatch on a foreign record."""
         if not self.path.exists():
             return {}
-        out: dict[int, EpisodeRecord] = {}
         ident = self.identity
+        spec = self.spec_path
+        if spec.exists():
+            stored = json.loads(spec.read_text()).get("max_steps")
+            if stored != ident.max_steps:
+                raise RecordMismatch(
+                    f"{self.path} was written with max_steps={stored}, this evaluation has "
+                    f"max_steps={ident.max_steps}; capped and uncapped episodes do not mix. "
+                    "Use the same --max-steps or another --out."
+                )
+        out: dict[int, EpisodeRecord] = {}
         for line_no, raw in enumerate(read_jsonl(self.path), start=1):
             rec = EpisodeRecord.from_json(raw)
             where = f"{self.path} line {line_no} (episode {rec.episode})"
-            for field_name in ("policy_id", "task", "condition"):
+            for field_name in ("policy_id", "task", "condition", "runner"):
                 got, want = getattr(rec, field_name), getattr(ident, field_name)
                 if got != want:
                     raise RecordMismatch(
@@ -66,7 +78,13 @@ class EpisodeLog:
             out[rec.episode] = rec
         return out
 
+    @property
+    def spec_path(self) -> Path:
+        return self.path.with_name("log_spec.json")
+
     def append(self, record: EpisodeRecord) -> None:
+        if not self.spec_path.exists():
+            atomic_write_json(self.spec_path, {"max_steps": self.identity.max_steps})
         append_jsonl(self.path, record.to_json())
 
 
