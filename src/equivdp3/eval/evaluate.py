@@ -115,6 +115,7 @@ def is_complete(cfg: EvalConfig) -> bool:
         "seed": cfg.seed,
         "episodes": cfg.episodes,
         "max_steps": cfg.max_steps,
+        "runner": cfg.runner,
     }
     if any(info.get(k) != v for k, v in want.items()):
         return False
