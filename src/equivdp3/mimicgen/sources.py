@@ -98,6 +98,28 @@ def source_from_arrays(
     )
 
 
+def source_from_rollout(name: str, rollout, task: str) -> SourceDemo:
+    """A source from an in-memory ``sim.record.rollout`` (no store; clouds not needed)."""
+    specs = subtasks_for(task)
+    frames = {spec.frame for spec in specs} - {"pelvis"}
+    missing = sorted(f for f in frames if f"{f}_pose" not in rollout.extras)
+    if missing or not rollout.success:
+        raise SourceError(
+            f"source {name}: needs a successful rollout with the privileged extras "
+            f"(success {rollout.success}, missing poses {missing})"
+        )
+    objects = {f: rt.pose_to_T(rollout.extras[f"{f}_pose"]) for f in frames}
+    return source_from_arrays(
+        name,
+        rollout.action,
+        rollout.state,
+        objects,
+        rollout.meta["segment_log"],
+        specs,
+        meta={"seed": rollout.seed},
+    )
+
+
 def _object_arrays(ds, frames: set[str], start: int, stop: int) -> dict[str, np.ndarray]:
     out = {}
     for frame in sorted(frames):
