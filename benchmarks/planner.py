@@ -113,8 +113,6 @@ def train_throughput(planner: DP3Planner, batch_size: int, steps: int, device) -
 
 def run(args) -> list[dict]:
     device = torch.device(args.device)
-    if args.threads:
-        torch.set_num_threads(args.threads)
     rng = np.random.default_rng(0)
     rows = []
     for preset_name in args.presets:
@@ -128,12 +126,14 @@ def run(args) -> list[dict]:
             seed0 = torch.Generator().manual_seed
             ref = plain_planner.predict_action_chunk(obs, generator=seed0(0))
             state = {k: v.clone() for k, v in plain_planner.state_dict().items()}
-            plain_sps = {}
-            if args.train_steps and encoder in (
-                args.paper_train_encoders if preset_name == "paper" else names
-            ):
-                for bs in sorted({TRAIN_PRESETS[preset_name]["batch_size"], *args.extra_batch}):
-                    plain_sps[bs] = train_throughput(plain_planner, bs, args.train_steps, device)
+            train_row: dict[str, float] = {}
+            train_set = args.paper_train_encoders if preset_name == "paper" else names
+            do_train = bool(args.train_steps) and encoder in train_set
+            batches = {TRAIN_PRESETS[preset_name]["batch_size"]}
+            plain_batches = set(args.plain_batch) if preset_name == "paper" else set()
+            for bs in sorted(plain_batches) if do_train else []:
+                sps = train_throughput(plain_planner, bs, args.train_steps, device)
+                train_row[f"train_sps_torch_b{bs}"] = sps
             del plain_planner
             # the default path: the same weights, convolutions as GEMMs
             planner = make_planner(preset_name, encoder, device, args.points, "gemm")
@@ -169,11 +169,10 @@ def run(args) -> list[dict]:
             }
             row["encoder_share"] = row["encoder_ms"] / row["fp32_median_ms"]
             row["speedup"] = row["fp32_median_ms"] / row["fast_median_ms"]
-            for bs, sps in plain_sps.items():
-                row[f"train_sps_torch_b{bs}"] = sps
-                row[f"train_sps_gemm_b{bs}"] = train_throughput(
-                    planner, bs, args.train_steps, device
-                )
+            for bs in sorted(batches | plain_batches) if do_train else []:
+                sps = train_throughput(planner, bs, args.train_steps, device)
+                train_row[f"train_sps_gemm_b{bs}"] = sps
+            row.update(train_row)
             rows.append(row)
             print(json.dumps(row), flush=True)
     return rows
@@ -183,15 +182,17 @@ def table(rows: list[dict]) -> str:
     head = (
         "| preset | encoder | params (U-Net / encoder) | plain fp32 chunk median / p95 ms | "
         "encoder ms (share) | GEMM fp32 ms (max diff) | fast path | fast median / p95 ms | speed-up | "
-        "max diff | train samples/s plain -> GEMM |"
+        "max diff | train samples/s (GEMM; plain) |"
     )
     lines = [head, "|" + "---|" * 11]
     for r in rows:
-        train = ", ".join(
-            f"b{k.rsplit('b', 1)[1]}: {v:.1f} -> {r[k.replace('torch', 'gemm')]:.1f}"
-            for k, v in r.items()
-            if k.startswith("train_sps_torch")
-        )
+        parts = []
+        for k, v in r.items():
+            if k.startswith("train_sps_gemm"):
+                bs = k.rsplit("b", 1)[1]
+                plain = r.get(f"train_sps_torch_b{bs}")
+                parts.append(f"b{bs}: {v:.1f}" + (f" ({plain:.1f})" if plain else ""))
+        train = ", ".join(parts)
         lines.append(
             f"| {r['preset']} | {r['encoder']} | {r['params_total'] / 1e6:.2f}M "
             f"({r['params_unet'] / 1e6:.2f}M / {r['params_encoder'] / 1e3:.1f}k) | "
@@ -214,12 +215,20 @@ def main() -> None:
     ap.add_argument("--paper-chunks", type=int, default=20, help="chunks per path (paper)")
     ap.add_argument("--fast", default="auto", choices=["fp32", "bf16", "auto"])
     ap.add_argument("--compile", action="store_true", help="torch.compile the U-Net too")
-    ap.add_argument("--train-steps", type=int, default=3, help="timed steps (0: skip)")
-    ap.add_argument("--extra-batch", type=int, nargs="*", default=[32], help="also time these")
+    ap.add_argument("--train-steps", type=int, default=2, help="timed steps (0: skip)")
+    ap.add_argument(
+        "--plain-batch",
+        type=int,
+        nargs="*",
+        default=[32],
+        help="paper preset: also time plain vs GEMM training at these batch sizes (DP3: 32)",
+    )
     ap.add_argument("--paper-train-encoders", nargs="*", default=["equivdp3"])
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--json", default=None, help="also write the rows here")
     args = ap.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(
         f"# torch {torch.__version__}, device {args.device}, threads {torch.get_num_threads()}, "
