@@ -20,16 +20,20 @@ from equivdp3.encoders.invariance import seeded_encoder
 from equivdp3.encoders.synthetic import structured_clouds
 
 
-def time_forward(encoder, points: torch.Tensor, repeats: int, warmup: int = 3) -> list[float]:
-    """Wall-clock seconds of each of ``repeats`` forward passes, after ``warmup`` untimed."""
+def time_forward(
+    encoder, points: torch.Tensor, repeats: int, warmup: int = 3, clock=time.perf_counter
+) -> list[float]:
+    """Seconds of each of ``repeats`` forward passes, after ``warmup`` untimed. ``clock``:
+    time.perf_counter (wall) or time.process_time (CPU seconds summed over this process's
+    threads: the work done, which stays readable when other jobs share the cores)."""
     times = []
     with torch.inference_mode():
         for _ in range(warmup):
             encoder(points)
         for _ in range(repeats):
-            start = time.perf_counter()
+            start = clock()
             encoder(points)
-            times.append(time.perf_counter() - start)
+            times.append(clock() - start)
     return times
 
 
@@ -45,11 +49,15 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=30, help="calls at B <= 8")
     parser.add_argument("--repeats-large", type=int, default=5, help="calls at B > 8")
     parser.add_argument("--threads", type=int, default=None)
+    parser.add_argument("--clock", choices=["wall", "cpu"], default="wall")
+    parser.add_argument("--encoders", nargs="+", default=None, help="default: all but blind")
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
+    clock = time.perf_counter if args.clock == "wall" else time.process_time
 
-    names = ["pointnet"] + [n for n in available() if n not in ("pointnet", "blind")]
+    wanted = args.encoders or [n for n in available() if n != "blind"]
+    names = ["pointnet"] + [n for n in wanted if n != "pointnet"]  # the ratios' reference
     clouds = structured_clouds(max(args.batches), args.points, torch.Generator().manual_seed(0))
     clouds = clouds.float()
     stats: dict[tuple[str, int], tuple[float, float]] = {}
@@ -59,12 +67,12 @@ def main() -> None:
         params[name] = encoder.num_parameters()
         for b in args.batches:
             reps = args.repeats if b <= 8 else args.repeats_large
-            ts = time_forward(encoder, clouds[:b], reps)
+            ts = time_forward(encoder, clouds[:b], reps, clock=clock)
             stats[name, b] = (statistics.median(ts) * 1e3, p95(ts) * 1e3)
 
     print(
         f"torch {torch.__version__}, {torch.get_num_threads()} threads, N = {args.points}, "
-        f"float32, inference mode; latency in ms (median / p95)"
+        f"float32, inference mode; {args.clock} time in ms (median / p95)"
     )
     head = "| Encoder | Parameters |"
     rule = "|---|---|"
