@@ -11,8 +11,8 @@ Built, like the Task 2 expert, from object-centric segments that MimicGen can re
               lift      box_upright  the squeeze targets raised by 8 cm
     carry     back_off  pelvis       step back 0.25 m from the shelf
               carry     bin          the carried box over the bin centre (stance follows)
-    place     lower     box_upright  the squeeze targets lowered by 15 cm (frame at start)
-              release   box_upright  palms 8 cm outside the faces: the box drops in
+    place     lower     box_upright  the squeeze targets lowered by 5 cm (frame at start)
+              release   box_upright  palms 8 cm outside the faces and 6 cm back: it drops in
 
 A navigation segment's goal is a planar pose in an object frame, so re-targeting it to a
 transformed pre-grasp stance is the same composition as for wrist targets. Navigation is
@@ -65,7 +65,7 @@ class Navigate:
     of env.privileged(), read live (``box_upright``, ``bin``) or, for ``pelvis``, frozen at
     the segment's start. For ``moved="box"`` the stance is
     ``world_T_pelvis_goal = world_T_box_goal @ inv(pelvis_T_box)`` with the box's planar pose
-    in the pelvis frame frozen at the segment's start. The wrists hold their last targets.
+    in the pelvis frame read live. The wrists hold their last targets.
     """
 
     name: str
@@ -98,8 +98,10 @@ class LocoManipExpertConfig:
     ready: tuple[float, float, float] = (0.12, 0.30, 0.12)  # left wrist, pelvis frame, walking
     lift: float = 0.08
     back_off: float = 0.25
-    lower: float = 0.15
+    lower: float = 0.05  # lower and the arms, reaching down, push the box forward in the hands
     open: float = 0.08
+    withdraw: float = 0.06  # the palms also move back on release: an arm at its reach limit
+    # cannot open sideways and would drag the box over the rim
     far_distance: float = 0.35  # beyond this, turn to the bearing and walk forward
     gain_far: float = 0.6  # vx = min(v_max, gain_far * distance): slow before the near zone
     gain_xy: tuple[float, float] = (1.0, 1.0)
@@ -107,6 +109,7 @@ class LocoManipExpertConfig:
     gain_bearing: float = 1.5
     max_turn_rate: float = 0.8
     near_speed: tuple[float, float, float] = (0.18, 0.2, 0.5)
+    min_speed: tuple[float, float, float] = (0.06, 0.06, 0.12)  # smaller commands barely move
     backward_gain: float = 2.0  # backwards the policy tracks about 25 % of vx: push harder
     tolerance: tuple[float, float] = (0.07, 0.06)  # stop walking inside (m, rad): the gait
     # runs on for about 0.5 s after a stop command, so it stops short and re-checks standing
@@ -114,7 +117,7 @@ class LocoManipExpertConfig:
     settle_steps: int = 12
 
     def __post_init__(self) -> None:
-        for name in ("tolerance", "settled", "gain_xy", "near_speed", "backward_gain"):
+        for name in ("tolerance", "settled", "gain_xy", "near_speed", "min_speed", "backward_gain"):
             if min(np.atleast_1d(getattr(self, name))) <= 0:
                 raise ExpertError(f"LocoManipExpertConfig.{name} must be positive")
         if self.settled[0] < self.tolerance[0] or self.settled[1] < self.tolerance[1]:
@@ -147,8 +150,8 @@ class LocoManipExpert(SegmentExpert):
         x = -CAPSULE_AHEAD
         lx, ly, lz = c.ready
 
-        def wrists(name, subtask, frame, gap, z, steps, hold=0):
-            return Segment(name, subtask, frame, *_wrists(x, gap, z), OPEN, steps, hold)
+        def wrists(name, subtask, frame, gap, z, steps, hold=0, back=0.0):
+            return Segment(name, subtask, frame, *_wrists(x - back, gap, z), OPEN, steps, hold)
 
         return [
             Segment("ready", "approach", "pelvis", *_wrists(lx, ly, lz), OPEN, 25),
@@ -171,7 +174,9 @@ class LocoManipExpert(SegmentExpert):
                 "carry", "carry", "bin", planar_T(0, 0, np.pi / 2), moved="box", max_speed=0.35
             ),
             wrists("lower", "place", "box_upright", half_y - c.squeeze, -c.lower, 40, hold=10),
-            wrists("release", "place", "box_upright", half_y + c.open, -c.lower, 25, hold=10),
+            wrists(
+                "release", "place", "box_upright", half_y + c.open, -c.lower, 25, 10, c.withdraw
+            ),
         ]
 
     # ---- navigation ---------------------------------------------------------------------
@@ -205,12 +210,8 @@ class LocoManipExpert(SegmentExpert):
         return cmd
 
     def _begin_navigation(self, seg: Navigate, priv) -> None:
-        world_T_pelvis = priv["world_T_pelvis"]
-        if seg.moved == "box":
-            pelvis_T_box = tf.inv_T(world_T_pelvis) @ priv["world_T_box_upright"]
-            self._frozen_T = planar_T(*planar_of(pelvis_T_box))  # box in hand, pelvis frame
-        elif seg.frame == "pelvis":
-            self._frozen_T = planar_T(*planar_of(world_T_pelvis))
+        if seg.frame == "pelvis":
+            self._frozen_T = planar_T(*planar_of(priv["world_T_pelvis"]))
 
     def goal_pose(self, seg: Navigate, priv) -> np.ndarray:
         """The pelvis goal (x, y, yaw) in the world for a navigation segment now."""
@@ -219,8 +220,9 @@ class LocoManipExpert(SegmentExpert):
         else:
             world_T_frame = priv[f"world_T_{seg.frame}"]
         world_T_goal = world_T_frame @ seg.frame_T_goal
-        if seg.moved == "box":
-            world_T_goal = world_T_goal @ tf.inv_T(self._frozen_T)
+        if seg.moved == "box":  # the box in hand, planar, in the pelvis frame, now
+            pelvis_T_box = tf.inv_T(priv["world_T_pelvis"]) @ priv["world_T_box_upright"]
+            world_T_goal = world_T_goal @ tf.inv_T(planar_T(*planar_of(pelvis_T_box)))
         return planar_of(world_T_goal)
 
     def _navigate(self, seg: Navigate, priv) -> tuple[np.ndarray, bool]:
@@ -244,10 +246,11 @@ class LocoManipExpert(SegmentExpert):
         yaw_err = wrap(goal[2] - pose[2])
         if self._nav_steps + 1 >= seg.max_steps:
             return np.zeros(3), True
-        if self._standing or (dist < c.tolerance[0] and abs(yaw_err) < c.tolerance[1]):
+        tolerance, settled = c.tolerance, c.settled
+        if self._standing or (dist < tolerance[0] and abs(yaw_err) < tolerance[1]):
             self._standing += 1
             if self._standing >= c.settle_steps:
-                if dist < c.settled[0] and abs(yaw_err) < c.settled[1]:
+                if dist < settled[0] and abs(yaw_err) < settled[1]:
                     return np.zeros(3), True
                 self._standing = 0
             return np.zeros(3), False
@@ -259,6 +262,12 @@ class LocoManipExpert(SegmentExpert):
         cos, sin = np.cos(pose[2]), np.sin(pose[2])
         ex, ey = cos * delta[0] + sin * delta[1], -sin * delta[0] + cos * delta[1]
         back = c.backward_gain if ex < 0 else 1.0  # the policy walks backwards at ~25 %
-        vel = np.array([back * c.gain_xy[0] * ex, c.gain_xy[1] * ey, c.gain_yaw * yaw_err])
-        lim = np.array(c.near_speed)
-        return np.clip(vel, -lim * [back, 1, 1], lim), False
+        err = np.array([ex, ey, yaw_err])
+        vel = np.array([back * c.gain_xy[0], c.gain_xy[1], c.gain_yaw]) * err
+        lim = np.array(c.near_speed) * [back, 1, 1]
+        vel = np.clip(vel, -lim, lim)
+        # below about min_speed the gait steps in place: lift the axes still off target
+        off = np.abs(err) > 0.5 * np.array([tolerance[0], tolerance[0], tolerance[1]])
+        floor = np.array(c.min_speed) * [back, 1, 1]
+        vel = np.where(off, np.sign(vel) * np.maximum(np.abs(vel), floor), vel)
+        return vel, False
