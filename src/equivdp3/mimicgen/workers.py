@@ -69,12 +69,10 @@ def _worker(spec: RunnerSpec, tasks, results, parent_pid: int) -> None:
     except Exception:  # reported to the parent, which raises
         results.put(("error", -1, traceback.format_exc()))
         return
-    while True:
+    while os.getppid() == parent_pid:
         try:
             attempt = tasks.get(timeout=1.0)
         except queue.Empty:
-            if os.getppid() != parent_pid:
-                break
             continue
         if attempt is None:
             break
@@ -82,6 +80,9 @@ def _worker(spec: RunnerSpec, tasks, results, parent_pid: int) -> None:
             results.put(("ok", attempt, _outcome(runner, attempt)))
         except Exception:
             results.put(("error", attempt, traceback.format_exc()))
+    # stopped or orphaned: the parent reads no more, and unflushed results must not block
+    # this process's exit (a full pipe would keep it alive forever)
+    results.cancel_join_thread()
 
 
 def ordered_outcomes(spec: RunnerSpec, first: int, workers: int = 1) -> Iterator[Outcome]:
