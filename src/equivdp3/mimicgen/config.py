@@ -68,6 +68,10 @@ class GenerateConfig:
     def __post_init__(self) -> None:
         if self.task not in TASKS:
             raise MimicGenError(f"task must be one of {TASKS}, got {self.task!r}")
+        from equivdp3.sim.conditions import CONDITIONS
+
+        if self.condition not in CONDITIONS:
+            raise MimicGenError(f"condition must be one of {CONDITIONS}, got {self.condition!r}")
         if self.n < 1:
             raise MimicGenError(f"n must be >= 1 episode, got {self.n}")
         if self.workers < 1:
