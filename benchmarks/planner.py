@@ -39,16 +39,22 @@ def sync(device: torch.device) -> None:
         torch.cuda.synchronize(device)
 
 
+CLOCK = {"wall": time.perf_counter, "cpu": time.thread_time}
+clock = time.perf_counter
+
+
 def timed(fn, n: int, device: torch.device, warmup: int = 1) -> list[float]:
+    """Seconds per call; with ``--clock cpu`` (one thread) this thread's own CPU time, which
+    neighbours on a shared machine do not inflate."""
     for _ in range(warmup):
         fn()
     out = []
     for _ in range(n):
         sync(device)
-        t = time.perf_counter()
+        t = clock()
         fn()
         sync(device)
-        out.append(time.perf_counter() - t)
+        out.append(clock() - t)
     return out
 
 
@@ -226,13 +232,23 @@ def main() -> None:
     ap.add_argument("--paper-train-encoders", nargs="*", default=["equivdp3"])
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--json", default=None, help="also write the rows here")
+    ap.add_argument(
+        "--clock",
+        default="wall",
+        choices=sorted(CLOCK),
+        help="wall, or cpu (this thread's CPU time: use with --threads 1 on a shared CPU)",
+    )
     args = ap.parse_args()
+    if args.clock == "cpu" and (args.threads != 1 or args.device != "cpu"):
+        ap.error("--clock cpu measures one thread: pass --threads 1 (CPU only)")
+    global clock
+    clock = CLOCK[args.clock]
     if args.threads:
         torch.set_num_threads(args.threads)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(
         f"# torch {torch.__version__}, device {args.device}, threads {torch.get_num_threads()}, "
-        f"load average {load:.1f}",
+        f"clock {args.clock}, load average {load:.1f}",
         flush=True,
     )
     rows = run(args)
