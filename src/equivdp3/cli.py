@@ -347,24 +347,29 @@ def generate_cmd(
     """MimicGen-style demonstrations: re-target annotated expert sources to new scenes,
     execute, keep the successes (resumable, identical for any --workers)."""
     from equivdp3.mimicgen.config import EpisodeConfig
+    from equivdp3.mimicgen.exceptions import MimicGenError
     from equivdp3.mimicgen.generate import run_command
 
-    report = run_command(
-        sources=sources,
-        out=out,
-        task=task,
-        n=n,
-        recipe=recipe,
-        make_sources=make_sources,
-        source_seed=source_seed,
-        condition=condition,
-        seed=seed,
-        workers=workers,
-        resume=resume,
-        max_attempts=max_attempts,
-        episode=EpisodeConfig(noise=noise),
-        progress=progress,
-    )
+    try:
+        report = run_command(
+            sources=sources,
+            out=out,
+            task=task,
+            n=n,
+            recipe=recipe,
+            make_sources=make_sources,
+            source_seed=source_seed,
+            condition=condition,
+            seed=seed,
+            workers=workers,
+            resume=resume,
+            max_attempts=max_attempts,
+            episode=EpisodeConfig(noise=noise),
+            progress=progress,
+        )
+    except MimicGenError as err:  # bad input or settings: the message says what to do
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(code=2) from None
     typer.echo(report.summary())
     if not report.complete:
         raise typer.Exit(code=1)

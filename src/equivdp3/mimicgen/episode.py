@@ -110,7 +110,9 @@ class AttemptRunner:
         self.specs = specs
         self.config = config or EpisodeConfig()
         self.seed = seed
-        self._navigator = None
+        self._navigator = None  # built on the first navigation subtask (Task 1)
+        self._last_world: tuple[np.ndarray, np.ndarray] = (np.eye(4), np.eye(4))
+        self._last_command = np.zeros(23)
 
     # ---- one attempt ------------------------------------------------------------------
     def run(self, attempt: int) -> Attempt:
@@ -145,7 +147,7 @@ class AttemptRunner:
         for _ in range(self.config.tail_steps):
             if ex.done:
                 break
-            ex.step(self._noisy(self._last_command, rng, final=True))
+            ex.step(self._noisy(self._last_command, rng, apply=True))
         success = bool(ex.info.get("success", False))
         reason = ex.info.get("failure_reason") or (None if success else "incomplete")
         return Attempt(
@@ -180,12 +182,12 @@ class AttemptRunner:
                 if ex.done:
                     return
                 cmd = self._command(template, left_i[k], right_i[k])
-                noisy = self._noisy(cmd, rng, final=self.config.noise_during_interpolation)
+                noisy = self._noisy(cmd, rng, apply=self.config.noise_during_interpolation)
                 ex.step(noisy)
         for t in range(len(cmds)):
             if ex.done:
                 return
-            ex.step(self._noisy(self._command(cmds[t], left[t], right[t]), rng, final=True))
+            ex.step(self._noisy(self._command(cmds[t], left[t], right[t]), rng, apply=True))
             self._last_world = (left[t], right[t])
 
     def _command(self, template: np.ndarray, world_T_left, world_T_right) -> np.ndarray:
@@ -194,13 +196,13 @@ class AttemptRunner:
         self._last_command = cmd
         return cmd
 
-    def _noisy(self, cmd: np.ndarray, rng: np.random.Generator, final: bool) -> np.ndarray:
+    def _noisy(self, cmd: np.ndarray, rng: np.random.Generator, apply: bool) -> np.ndarray:
         """The command with N(0, noise) on wrist positions and quaternion entries (quaternions
         renormalised and made canonical). Drawn every step so the random stream does not
         depend on where noise is switched off."""
         sigma = self.config.noise
         draws = rng.normal(0.0, 1.0, size=14)
-        if sigma == 0 or not final:
+        if sigma == 0 or not apply:
             return cmd
         out = cmd.copy()
         out[C.LEFT_WRIST] += sigma * draws[:7]
@@ -226,7 +228,7 @@ class AttemptRunner:
             if ex.done:
                 return
             nav = self._navigator.retargeted(name, spec.frame, src, world_T_obj_src, stop)
-            self._navigator.walk(ex, nav, hold, lambda cmd: self._noisy(cmd, rng, final=True))
+            self._navigator.walk(ex, nav, hold, lambda cmd: self._noisy(cmd, rng, apply=True))
         self._last_command = hold
         priv = self.env.privileged()
         last = rt.command_wrists_world(hold[None], priv["world_T_pelvis"][None])

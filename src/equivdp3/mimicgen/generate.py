@@ -14,6 +14,7 @@ success rate, failure counts and the per-attempt log ``[attempt, success, reason
 
 from __future__ import annotations
 
+import json
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -114,7 +115,7 @@ def _check_resumable(attrs: dict[str, Any], config: GenerateConfig, source_fp: s
             f"{attrs.get('generator')!r}); write to another path"
         )
     stored = attrs.get("mimicgen")
-    if stored != config.identity():
+    if stored != json.loads(json.dumps(config.identity())):  # as stored (tuples -> lists)
         raise MimicGenError(
             f"{config.out} was generated with other settings {stored}, not {config.identity()}; "
             "resume with the same task, condition, seed and episode settings"
@@ -197,8 +198,8 @@ def generate(config: GenerateConfig) -> GenerationReport:
                     log.append(
                         [result.attempt, result.success, result.failure_reason, result.n_steps]
                     )
-                    writer.root.attrs["generation"] = _summary(log)
                     summary = _summary(log)
+                    writer.root.attrs["generation"] = summary
                     bar.set_postfix(attempts=len(log), rate=f"{summary['success_rate']:.2f}")
                     if writer.n_episodes >= config.n or len(log) >= config.attempt_budget:
                         break
