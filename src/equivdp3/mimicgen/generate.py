@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import time
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from equivdp3.mimicgen.annotation import subtasks_for
@@ -43,7 +43,6 @@ class GenerationReport:
     new_episodes: int = 0
     seconds: float = 0.0
     workers: int = 1
-    extra: dict[str, Any] = field(default_factory=dict)
 
     @property
     def episodes_per_minute(self) -> float:
