@@ -28,15 +28,19 @@ def conv1d_gemm(
     stride: int,
     pad: int,
 ) -> torch.Tensor:
-    """Conv1d of x (B, C, L) with weight (O, C * k) as one matmul: (B, C, L) -> (B, O, L')."""
-    if kernel == 1 and stride == 1 and pad == 0:
-        return F.linear(x.transpose(1, 2), weight, bias).transpose(1, 2)
+    """Conv1d of x (B, C, L) with weight (O, C * k) as one 2-D matmul: (B, C, L) -> (B, O, L').
+    The columns are flattened to (B L', C k) explicitly: a 3-D non-contiguous input would
+    send F.linear through a batched matmul that copies the weight on every call."""
     if pad:
         x = F.pad(x, (pad, pad))
-    cols = x.unfold(2, kernel, stride)  # (B, C, L', k)
-    b, c, length, k = cols.shape
-    cols = cols.permute(0, 2, 1, 3).reshape(b, length, c * k)
-    return F.linear(cols, weight, bias).transpose(1, 2)
+    b = x.shape[0]
+    if kernel == 1 and stride == 1:
+        cols = x.transpose(1, 2).reshape(-1, x.shape[1])
+    else:
+        unfolded = x.unfold(2, kernel, stride)  # (B, C, L', k)
+        cols = unfolded.permute(0, 2, 1, 3).reshape(-1, x.shape[1] * kernel)
+    out = F.linear(cols, weight, bias)  # (B L', O)
+    return out.reshape(b, -1, weight.shape[0]).transpose(1, 2)
 
 
 class TrainableGemmConv1d(nn.Conv1d):
@@ -67,13 +71,45 @@ class GemmConv1d(nn.Module):
         return conv1d_gemm(x, self.weight, self.bias, self.kernel, self.stride, self.pad)
 
 
+class GemmConvTranspose1d(nn.Module):
+    """A frozen ConvTranspose1d (groups 1, dilation 1, no output padding) as one matmul and
+    k strided adds: z = x^T W (W as (C, O k)), y[:, s l + j - p] += z[l, :, j]."""
+
+    def __init__(self, conv: nn.ConvTranspose1d, dtype: torch.dtype):
+        super().__init__()
+        if conv.groups != 1 or conv.dilation[0] != 1 or conv.output_padding[0] != 0:
+            raise ValueError("GemmConvTranspose1d supports groups 1, dilation 1, no output_padding")
+        self.kernel, self.stride, self.pad = conv.kernel_size[0], conv.stride[0], conv.padding[0]
+        self.out_channels = conv.out_channels
+        # (C, O, k) -> (O k, C) so that F.linear gives (B L, O k)
+        w = conv.weight.detach().permute(1, 2, 0).reshape(-1, conv.in_channels)
+        self.register_buffer("weight", w.to(dtype).contiguous())
+        bias = conv.bias.detach().to(dtype) if conv.bias is not None else None
+        self.register_buffer("bias", bias)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:  # (B, C, L) -> (B, O, L_out)
+        b, _, length = x.shape
+        k, s, o = self.kernel, self.stride, self.out_channels
+        z = F.linear(x.transpose(1, 2).reshape(b * length, -1), self.weight)
+        z = z.reshape(b, length, o, k)
+        full = x.new_zeros(b, o, (length - 1) * s + k)
+        for j in range(k):
+            full[:, :, j : j + s * (length - 1) + 1 : s] += z[:, :, :, j].transpose(1, 2)
+        out = full[:, :, self.pad : full.shape[2] - self.pad]
+        if self.bias is not None:
+            out = out + self.bias[None, :, None]
+        return out
+
+
 def inference_copy(module: nn.Module, dtype: torch.dtype = torch.bfloat16) -> nn.Module:
-    """A frozen deep copy in ``dtype`` with every plain Conv1d replaced by a GemmConv1d."""
+    """A frozen deep copy in ``dtype`` with every Conv1d and ConvTranspose1d run as GEMMs."""
     net = copy.deepcopy(module).to(dtype).eval()
     for parent in list(net.modules()):
         for name, child in list(parent.named_children()):
             if type(child) in (nn.Conv1d, TrainableGemmConv1d):
                 setattr(parent, name, GemmConv1d(child, dtype))
+            elif type(child) is nn.ConvTranspose1d:
+                setattr(parent, name, GemmConvTranspose1d(child, dtype))
     for p in net.parameters():
         p.requires_grad_(False)
     return net
