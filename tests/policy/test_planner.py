@@ -172,6 +172,9 @@ def test_gemm_conv_matches_conv1d():
     x, c, k = torch.randn(2, 16, 4), torch.randn(2, 20), torch.tensor([3, 50])
     out_ref, out_gemm = ref(x, k, c), gemm(x, k, c)
     torch.testing.assert_close(out_gemm, out_ref, rtol=1e-5, atol=1e-5)
+    frozen = inference_copy(ref, torch.float32)  # also ConvTranspose1d as a GEMM
+    assert not any(type(m) is torch.nn.ConvTranspose1d for m in frozen.modules())
+    torch.testing.assert_close(frozen(x, k, c), out_ref, rtol=1e-5, atol=1e-5)
     out_ref.square().sum().backward()
     out_gemm.square().sum().backward()
     for (name, a), b in zip(ref.named_parameters(), gemm.parameters(), strict=True):
