@@ -21,7 +21,7 @@ gated on ``sg2``. ``info["subgoals"]`` holds the step each was first reached.
 
 The bin is 0.30 m deep: the G1's wrists cannot reach below about the pelvis height in front of
 the body, and the locomotion policy has no base-height input (the base-height command is
-recorded, not acted on), so the box is released about 0.35 m above the bin's rim.
+recorded, not acted on), so the box is released with its bottom about 0.5 m above the rim.
 """
 
 from __future__ import annotations
