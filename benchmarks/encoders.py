@@ -1,10 +1,13 @@
 """Forward latency of every encoder on this machine: median and p95 over repeated calls.
 
     .venv/bin/python benchmarks/encoders.py [--points 1024] [--batches 1 2 64] [--repeats 30]
+        [--train-batch 32] [--train-repeats 3] [--threads 1] [--clock wall|cpu]
 
 Float32, inference mode, structured clouds, weights from seed 0. Ratios are to PointNet at
 the same batch size, measured in the same run (the machine is shared, so absolute numbers
 drift between runs; the ratios drift less). B = 2 is the planner's T_obs = 2 clouds.
+A second table times one training step (forward + backward of sum(z^2), train mode) at
+``--train-batch`` clouds: the planner's batch 16 x T_obs 2 = 32 (``--train-batch 0`` skips it).
 """
 
 from __future__ import annotations
@@ -37,6 +40,22 @@ def time_forward(
     return times
 
 
+def time_train_step(
+    encoder, points: torch.Tensor, repeats: int, warmup: int = 1, clock=time.perf_counter
+) -> list[float]:
+    """Seconds of each of ``repeats`` forward + backward passes (loss sum(z^2)), train mode."""
+    encoder.train()
+    times = []
+    for i in range(warmup + repeats):
+        encoder.zero_grad(set_to_none=True)
+        start = clock()
+        encoder(points).pow(2).sum().backward()
+        if i >= warmup:
+            times.append(clock() - start)
+    encoder.eval()
+    return times
+
+
 def p95(xs: list[float]) -> float:
     xs = sorted(xs)
     return xs[min(len(xs) - 1, round(0.95 * (len(xs) - 1)))]
@@ -51,6 +70,11 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=None)
     parser.add_argument("--clock", choices=["wall", "cpu"], default="wall")
     parser.add_argument("--encoders", nargs="+", default=None, help="default: all but blind")
+    parser.add_argument("--train-batch", type=int, default=32, help="0: no train-step table")
+    parser.add_argument("--train-repeats", type=int, default=3)
+    parser.add_argument(
+        "--train-encoders", nargs="+", default=["equivdp3"], help="timed against pointnet"
+    )
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -58,7 +82,8 @@ def main() -> None:
 
     wanted = args.encoders or [n for n in available() if n != "blind"]
     names = ["pointnet"] + [n for n in wanted if n != "pointnet"]  # the ratios' reference
-    clouds = structured_clouds(max(args.batches), args.points, torch.Generator().manual_seed(0))
+    n_clouds = max(*args.batches, args.train_batch)
+    clouds = structured_clouds(n_clouds, args.points, torch.Generator().manual_seed(0))
     clouds = clouds.float()
     stats: dict[tuple[str, int], tuple[float, float]] = {}
     params = {}
@@ -87,6 +112,25 @@ def main() -> None:
             med, hi = stats[name, b]
             row += f" {med:.2f} | {hi:.2f} | {med / stats['pointnet', b][0]:.2f}x |"
         print(row)
+
+    if args.train_batch:
+        b = args.train_batch
+        train_names = ["pointnet"] + [n for n in args.train_encoders if n != "pointnet"]
+        train = {}
+        for name in train_names:
+            encoder = seeded_encoder(name, 0)
+            ts = time_train_step(encoder, clouds[:b], args.train_repeats, clock=clock)
+            train[name] = (statistics.median(ts) * 1e3, max(ts) * 1e3)
+        print()
+        print(
+            f"Train step (forward + backward), B = {b}, N = {args.points}, "
+            f"{args.train_repeats} steps after 1 warm-up; {args.clock} time in ms"
+        )
+        print("| Encoder | median | max | / PointNet |")
+        print("|---|---|---|---|")
+        for name in train_names:
+            med, hi = train[name]
+            print(f"| {name} | {med:.0f} | {hi:.0f} | {med / train['pointnet'][0]:.2f}x |")
 
 
 if __name__ == "__main__":

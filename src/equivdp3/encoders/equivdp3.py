@@ -10,6 +10,7 @@ from equivdp3.encoders.registry import register
 from equivdp3.encoders.vn import VNBlock, VNStdFeature, vn_max_pool
 
 LIFTS = ("covariance", "none")
+EVAL_PRECISIONS = ("float64", "module")
 
 
 def covariance_lift(centred: torch.Tensor, eps: float = 1e-12) -> torch.Tensor:
@@ -46,7 +47,19 @@ class EquivDP3Encoder(PointCloudEncoder):
     ``lift="covariance"`` (default) feeds [p, S p / tr S, S^2 p / (tr S)^2] to the first
     VN-Linear (see ``covariance_lift``); ``lift="none"`` feeds p alone as Algorithm 1 writes
     it, which makes the latent input independent once the LayerNorm is on (kept for the
-    record and tested as such)."""
+    record and tested as such).
+
+    ``eval_precision="float64"`` (default): in eval mode the VN part (centring, lift, VN
+    blocks, pool, StdFeature) runs in float64 and the invariant descriptor is cast back.
+    Why: the hard gate and the max-pool by norm are discontinuous, and float32 round-off in
+    the GEMMs and the lift moves cos(v, q) by ~1e-6, which is enough to flip a gate that sits
+    that close to its threshold (measured: seed 0, trial 28, block 2, one gate at
+    cos = -2.6e-7 in f(P) and +9.3e-7 in f(R P); that point then won 5 max-pool channels and
+    the latent moved by 4e-2). In float64 the only perturbation left is the float32
+    quantisation of the input, ~6e-8 of each coordinate. Making the gate or the pool
+    continuous instead (a linear ramp in cos, a softmax by norm) was measured and is worse:
+    the ramp's slope amplifies the round-off at every layer. Training stays float32 (speed;
+    the round-off is far below SGD noise). ``"module"``: compute in the module's dtype."""
 
     latent_dim = 128
     invariances = ("permutation", "rotation", "translation", "scale")
@@ -62,6 +75,7 @@ class EquivDP3Encoder(PointCloudEncoder):
         alpha: float = 0.0,
         surrogate_temperature: float | None = 0.1,
         ln_eps: float = 1e-10,
+        eval_precision: str = "float64",
     ):
         super().__init__()
         if lift not in LIFTS:
@@ -71,9 +85,17 @@ class EquivDP3Encoder(PointCloudEncoder):
         self.latent_dim = latent_dim
         self.layernorm = layernorm
         self.lift = lift
+        if eval_precision not in EVAL_PRECISIONS:
+            raise ValueError(
+                f"eval_precision must be one of {EVAL_PRECISIONS}, got {eval_precision!r}"
+            )
+        self.eval_precision = eval_precision
         if not layernorm:
             self.invariances = ("permutation", "rotation", "translation")
-        gate_cfg = {"alpha": alpha, "surrogate_temperature": surrogate_temperature}
+        gate_cfg = {
+            "alpha": alpha,
+            "surrogate_temperature": surrogate_temperature,
+        }
         c_in = 3 if lift == "covariance" else 1
         blocks: list[nn.Module] = []
         for c in widths:
@@ -87,11 +109,14 @@ class EquivDP3Encoder(PointCloudEncoder):
         self.norm_out = nn.LayerNorm(latent_dim) if layernorm else nn.Identity()
 
     def encode(self, points: torch.Tensor) -> torch.Tensor:
-        centred = points - points.mean(dim=1, keepdim=True)  # translation invariance
+        x = points
+        if not self.training and self.eval_precision == "float64":
+            x = points.double()
+        centred = x - x.mean(dim=1, keepdim=True)  # translation invariance
         if self.lift == "covariance":
             v = covariance_lift(centred)
         else:
             v = centred.unsqueeze(-1)  # (B, N, 3, 1)
         v = vn_max_pool(self.blocks(v))  # (B, 3, C)
-        inv = self.std_feature(v)  # (B, 3C), rotation invariant, degree 2 in scale
+        inv = self.std_feature(v).to(points.dtype)  # (B, 3C), rotation invariant, degree 2
         return self.norm_out(self.proj(self.norm_in(inv)))

@@ -81,12 +81,32 @@ def run_invariance_check(
     seed: int = 0,
     device: str = "cpu",
     rows: tuple[tuple[str, str, dict], ...] = DEFAULT_ROWS,
+    threads: int | None = 1,
 ) -> list[InvarianceResult]:
-    """One result per row: each trial is its own cloud and its own random transform."""
+    """One result per row: each trial is its own cloud and its own random transform.
+
+    ``threads``: torch intra-op threads while the check runs (restored afterwards); None
+    leaves torch's setting. One by default: the encoders run many medium-sized ops, and on a
+    shared 2-core machine two threads spent ~3x more CPU and wall time than one (measured:
+    21 s vs 7.7 s for the EquivDP3 row at a load average of 3-4)."""
     if trials < 1:
         raise ValueError(f"trials must be >= 1, got {trials}")
     if num_points < 1:
         raise InvalidPointCloud(f"num_points must be >= 1, got {num_points}")
+    if threads is not None and threads < 1:
+        raise ValueError(f"threads must be >= 1 or None, got {threads}")
+    previous = torch.get_num_threads()
+    if threads is not None:
+        torch.set_num_threads(threads)
+    try:
+        return _run(trials, num_points, seed, device, rows)
+    finally:
+        torch.set_num_threads(previous)
+
+
+def _run(
+    trials: int, num_points: int, seed: int, device: str, rows: tuple[tuple[str, str, dict], ...]
+) -> list[InvarianceResult]:
     g = torch.Generator().manual_seed(seed)
     clouds64 = structured_clouds(trials, num_points, g)
     rot = random_rotations(trials, dtype=torch.float64, generator=g)
@@ -98,15 +118,18 @@ def run_invariance_check(
         "translation": clouds64 + trans[:, None, :],
         "scale": clouds64 * scale[:, None, None],
     }
-    inputs = {k: v.to(device=device, dtype=torch.float32) for k, v in variants.items()}
+    batch = torch.cat([variants["identity"], *(variants[grp] for grp in GROUPS)])
+    batch = batch.to(device=device, dtype=torch.float32)
     results = []
     for label, name, cfg in rows:
         encoder = seeded_encoder(name, seed, device, **cfg).float().eval()
         if encoder.latent_dim == 0:
             raise ValueError(f"{name!r} has latent width 0: a relative error is undefined")
-        with torch.inference_mode():
-            z_ref = encoder(inputs["identity"])  # encoders chunk large batches themselves
-            errors = {grp: _relative_error(encoder(inputs[grp]), z_ref) for grp in GROUPS}
+        with torch.inference_mode():  # one call, all variants: encoders chunk it themselves
+            z_ref, *z_groups = encoder(batch).split(trials)
+            errors = {
+                grp: _relative_error(z, z_ref) for grp, z in zip(GROUPS, z_groups, strict=True)
+            }
         results.append(
             InvarianceResult(
                 label=label,

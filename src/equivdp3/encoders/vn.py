@@ -12,7 +12,9 @@ single LayerNorm on the invariant descriptor make the whole encoder scale invari
 
 Channels last makes each channel mix one plain GEMM over a contiguous (B * N * 3, C) view
 (``F.linear``), for all points and all three spatial columns at once; nothing loops over
-points and nothing is copied to re-layout.
+points and nothing is copied to re-layout. Per-channel reductions over the three coordinates
+(norms, dots) are sums of three contiguous (..., C) slices. The layers compute in the dtype
+of their input (weights are cast on the fly), so a float32 module can run in float64.
 """
 
 from __future__ import annotations
@@ -24,19 +26,86 @@ import torch.nn.functional as F
 from torch import nn
 
 
-def _gate(
-    v: torch.Tensor, q: torch.Tensor, alpha: float, temperature: float | None, eps: float
-) -> torch.Tensor:
-    """The VN-Gate rule (see VNGate) for features v and directions q of the same shape."""
-    dot = torch.linalg.vecdot(v, q, dim=-2).unsqueeze(-2)  # (..., 1, C), rotation invariant
-    gate = (dot >= 0).to(v.dtype)
-    if temperature is not None and torch.is_grad_enabled() and v.requires_grad:
-        norms = v.norm(dim=-2, keepdim=True) * q.norm(dim=-2, keepdim=True)
-        soft = torch.sigmoid(dot / (norms + eps) / temperature)
-        gate = gate + (soft - soft.detach())  # value: hard gate; gradient: soft surrogate
+def sq_norm(v: torch.Tensor) -> torch.Tensor:
+    """|v|^2 over the spatial dim -2: (..., 3, C) -> (..., C).
+
+    Summed as three contiguous (..., C) slices (x^2 + y^2 + z^2); a reduction over the strided
+    size-3 dim (``linalg.vector_norm(dim=-2)``) is ~50x slower on a CPU."""
+    x, y, z = v.unbind(-2)
+    return torch.addcmul(torch.addcmul(x * x, y, y), z, z)
+
+
+def vec_dot(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """a . b over the spatial dim -2, per channel: (..., 3, C) x 2 -> (..., C)."""
+    a0, a1, a2 = a.unbind(-2)
+    b0, b1, b2 = b.unbind(-2)
+    return torch.addcmul(torch.addcmul(a0 * b0, a1, b1), a2, b2)
+
+
+def _gate_factor(dot: torch.Tensor, alpha: float) -> torch.Tensor:
+    """The per-channel gate factor (..., C): alpha + (1 - alpha) 1[v . q >= 0]."""
+    factor = (dot >= 0).to(dot.dtype)
     if alpha:
-        gate = alpha + (1.0 - alpha) * gate
-    return v * gate
+        factor = factor.mul_(1.0 - alpha).add_(alpha)
+    return factor
+
+
+class _StraightThroughGate(torch.autograd.Function):
+    """VN-Gate with the surrogate gradient, fused: forward v * factor, backward computed by
+    hand from v, q and four per-channel (..., C) scalars (factor, cos, |v|, |q|), instead of
+    the ~15 full-size (..., 3, C) temporaries autograd keeps for the same expression.
+
+    With c = cos(v, q) = v . q / D, D = |v| |q| + eps, and sigma = sigmoid(c / tau), the
+    forward value is v * factor and the backward is that of v * (factor + (1 - alpha) sigma)
+    with factor held constant (the straight-through estimator):
+
+        dL/dv = g factor + k (q / D - c |q| / (D |v|) v),   dL/dq = k (v / D - c |v| / (D |q|) q),
+        k = (1 - alpha) sigma (1 - sigma) / tau * (g . v).
+    """
+
+    @staticmethod
+    def forward(ctx, v, q, alpha: float, temperature: float, eps: float):
+        dot = vec_dot(v, q)
+        nv, nq = sq_norm(v).sqrt_(), sq_norm(q).sqrt_()
+        denom = torch.addcmul(torch.full_like(nv, eps), nv, nq)
+        factor = _gate_factor(dot, alpha)
+        ctx.save_for_backward(v, q, factor, dot.div_(denom), nv, nq, denom)
+        ctx.consts = (alpha, temperature)
+        return v * factor.unsqueeze(-2)
+
+    @staticmethod
+    def backward(ctx, grad):
+        v, q, factor, cos, nv, nq, denom = ctx.saved_tensors
+        alpha, temperature = ctx.consts
+        sig = torch.sigmoid(cos / temperature)
+        k = vec_dot(grad, v).mul_(sig * (1.0 - sig)).mul_((1.0 - alpha) / temperature)
+        tiny = torch.finfo(v.dtype).tiny  # |v| = 0 means v = 0 and c = 0: that term is 0
+        kc = k * cos / denom
+        b = (k / denom).unsqueeze(-2)
+        a_v = (kc * nq / nv.clamp_min(tiny)).unsqueeze(-2)
+        a_q = (kc * nv / nq.clamp_min(tiny)).unsqueeze(-2)
+        grad_v = (grad * factor.unsqueeze(-2)).addcmul_(q, b).addcmul_(v, a_v, value=-1.0)
+        grad_q = torch.mul(v, b).addcmul_(q, a_q, value=-1.0)
+        return grad_v, grad_q, None, None, None
+
+
+def _gate(
+    v: torch.Tensor,
+    q: torch.Tensor,
+    alpha: float,
+    temperature: float | None,
+    eps: float,
+    inplace: bool = False,
+) -> torch.Tensor:
+    """The VN-Gate rule (see VNGate) for features v and directions q of the same shape.
+    ``inplace``: v is a temporary of the caller's and may be overwritten when no gradient
+    is recorded."""
+    needs_grad = torch.is_grad_enabled() and (v.requires_grad or q.requires_grad)
+    if temperature is not None and needs_grad:
+        return _StraightThroughGate.apply(v, q, alpha, temperature, eps)
+    # v . q is rotation invariant; the step has zero derivative, so q gets no gradient
+    factor = _gate_factor(vec_dot(v, q).detach(), alpha).unsqueeze(-2)
+    return v.mul_(factor) if inplace and not needs_grad else v * factor
 
 
 class VNLinear(nn.Module):
@@ -59,7 +128,7 @@ class VNLinear(nn.Module):
         nn.init.normal_(self.weight, std=math.sqrt(2.0 / in_channels))
 
     def forward(self, v: torch.Tensor) -> torch.Tensor:
-        return F.linear(v, self.weight)
+        return F.linear(v, self.weight.to(v.dtype))
 
 
 class VNGate(nn.Module):
@@ -100,7 +169,8 @@ class VNGate(nn.Module):
         self.eps = eps
 
     def forward(self, v: torch.Tensor) -> torch.Tensor:
-        return _gate(v, self.direction(v), self.alpha, self.surrogate_temperature, self.eps)
+        q = self.direction(v)
+        return _gate(v, q, self.alpha, self.surrogate_temperature, self.eps)
 
 
 class VNBlock(nn.Module):
@@ -115,11 +185,11 @@ class VNBlock(nn.Module):
         self.gate = VNGate(out_channels, **gate_cfg)
 
     def forward(self, v: torch.Tensor) -> torch.Tensor:
-        w = self.linear.weight
+        w = self.linear.weight.to(v.dtype)
         g = self.gate
         y = F.linear(v, w)
-        q = F.linear(v, g.direction.weight @ w)
-        return _gate(y, q, g.alpha, g.surrogate_temperature, g.eps)
+        q = F.linear(v, g.direction.weight.to(v.dtype) @ w)
+        return _gate(y, q, g.alpha, g.surrogate_temperature, g.eps, inplace=True)
 
 
 def vn_max_pool(v: torch.Tensor) -> torch.Tensor:
@@ -129,8 +199,7 @@ def vn_max_pool(v: torch.Tensor) -> torch.Tensor:
     pooled vector is one of the inputs and rotates with them). Norms are invariant, so the
     chosen point does not change under rotation or scale; the result is invariant to the
     order of the points and equivariant / degree-1 homogeneous in the cloud."""
-    sq_norm = (v * v).sum(dim=-2)  # (B, N, C)
-    idx = sq_norm.argmax(dim=1)  # (B, C)
+    idx = sq_norm(v).argmax(dim=1)  # (B, C)
     idx = idx[:, None, None, :].expand(-1, 1, v.shape[-2], -1)
     return v.gather(1, idx).squeeze(1)
 
