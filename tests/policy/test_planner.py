@@ -125,6 +125,8 @@ def test_save_load_round_trip_and_mismatches(tmp_path):
         planner.predict_action_chunk(history, generator=g().manual_seed(1)),
         loaded.predict_action_chunk(history, generator=g().manual_seed(1)),
     )
+    fast = DP3Planner.from_pretrained(tmp_path / "p", precision="bf16")
+    assert fast.precision == "bf16"
     with pytest.raises(CheckpointMismatch, match="encoder='pointnet', expected 'equivdp3'"):
         DP3Planner.from_pretrained(tmp_path / "p", expect={"encoder": "equivdp3"})
     # a config that builds other shapes than the tensors hold

@@ -321,10 +321,12 @@ class DP3Planner(nn.Module):
         device: str | torch.device = "cpu",
         expect: Mapping[str, Any] | None = None,
         seed: int = 0,
+        precision: str = "fp32",
     ) -> DP3Planner:
         """Load a saved policy. ``expect`` names config fields that must match (e.g.
         ``{"encoder": "pointnet"}``); any mismatch between the saved config, the tensors and
-        what this code builds raises CheckpointMismatch naming it."""
+        what this code builds raises CheckpointMismatch naming it. ``precision`` picks the
+        inference path (see ``set_inference``; "auto" is the fast one where it pays)."""
         from safetensors.torch import load_file
 
         directory = Path(directory)
@@ -381,4 +383,5 @@ class DP3Planner(nn.Module):
         model.to(device)
         model.device = torch.device(device)
         model.eval()
+        model.set_inference(precision)
         return model
