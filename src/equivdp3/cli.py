@@ -87,6 +87,9 @@ def eval_cmd(
     workers: Annotated[int, typer.Option(help="Episodes in parallel processes.")] = 1,
     video: Annotated[int, typer.Option(help="Record videos of the first K episodes.")] = 0,
     device: Annotated[str, typer.Option(help="torch device for the planner.")] = "cpu",
+    precision: Annotated[
+        str, typer.Option(help="Planner inference path: fp32, bf16 or auto (bf16 where it pays).")
+    ] = "auto",
     max_steps: Annotated[
         int | None, typer.Option(help="Cap episodes below the task limit (smoke runs).")
     ] = None,
@@ -106,6 +109,7 @@ def eval_cmd(
         workers=workers,
         video=video,
         device=device,
+        precision=precision,
         max_steps=max_steps,
         progress=progress,
     )

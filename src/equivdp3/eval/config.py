@@ -30,6 +30,7 @@ class EvalConfig:
     workers: int = 1
     video: int = 0
     device: str = "cpu"
+    precision: str = "auto"  # planner inference path: fp32, bf16 or auto (DP3Planner.set_inference)
     progress: bool = True
     max_steps: int | None = None
 
@@ -58,6 +59,8 @@ class EvalConfig:
             raise EvalConfigError(
                 f"max_steps must be None or a positive int, got {self.max_steps!r}"
             )
+        if self.precision not in ("fp32", "bf16", "auto"):
+            raise EvalConfigError(f"precision must be fp32, bf16 or auto, got {self.precision!r}")
         if self.policy == "expert" and self.task is None:
             raise EvalConfigError("--policy expert needs --task (pick_place or loco_manip)")
 

@@ -62,6 +62,7 @@ def evaluate(cfg: EvalConfig) -> dict[str, Any]:
             seed=cfg.seed,
             runner=cfg.runner,
             device=cfg.device,
+            precision=cfg.precision,
             max_steps=cfg.max_steps,
             video=cfg.video,
             video_dir=str(out / "videos"),

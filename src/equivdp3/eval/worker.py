@@ -37,6 +37,7 @@ class WorkerSpec:
     seed: int
     runner: str = "sync"
     device: str = "cpu"
+    precision: str = "auto"
     max_steps: int | None = None
     video: int = 0
     video_dir: str = "videos"
@@ -64,7 +65,9 @@ class EpisodeWorker:
         else:
             from equivdp3.policy.planner import DP3Planner
 
-            self.policy = DP3Planner.from_pretrained(spec.policy_dir, device=spec.device)
+            self.policy = DP3Planner.from_pretrained(
+                spec.policy_dir, device=spec.device, precision=spec.precision
+            )
 
     def _seed_policy(self, planner_seed: int) -> None:
         """reset(seed=...) where the policy takes a seed (the planner re-seeds its DDIM noise
