@@ -1,7 +1,19 @@
 #!/usr/bin/env bash
-# The main job on the embedded default (CPU, MuJoCo): set up .venv, then run the pipeline.
+# The main job on the embedded default (CPU, MuJoCo), at toy scale, in about 15 minutes on
+# 2 cores: set up .venv; record 5 scripted Task 2 demos and grow them to 20 with MimicGen;
+# train the cpu preset for EquivDP3, PointNet and the blind control; evaluate each (and the
+# scripted expert) on 20 ID and 20 camera-perturbed episodes; write the report.
+# Idempotent and resumable: finished stages are skipped, interrupted ones resume.
+# Usage: scripts/quickstart.sh [OUT]   (default: ./quickstart)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+out="$(mkdir -p "${1:-$root/quickstart}" && cd "${1:-$root/quickstart}" && pwd)"
 bash "$root/scripts/setup.sh" sim
-cd "$root"
-"$root/.venv/bin/equivdp3" check-invariance
+eq="$root/.venv/bin/equivdp3"
+export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"  # one torch thread per process: the eval runs 2 workers
+
+echo "[quickstart] invariance check (the paper's Table I)"
+"$eq" check-invariance --trials 20
+echo "[quickstart] pipeline: generate -> train -> eval (grid 'quickstart', output in $out)"
+"$eq" sweep --grid quickstart --launcher local --out "$out" --data-root "$out"
+"$eq" report --runs "$out" --out "$out/report"

@@ -13,7 +13,8 @@ if [ ! -x "$venv/bin/python" ]; then
   "$py" -m venv "$venv"
 fi
 pip=("$venv/bin/python" -m pip --disable-pip-version-check -q)
-stamp="$venv/.equivdp3-setup-$(cat "$root/pyproject.toml" "$root/scripts/setup.sh" | sha1sum | cut -c1-12)-${extras//,/_}"
+hash="$(cat "$root/pyproject.toml" "$root/scripts/setup.sh" | sha1sum | cut -c1-12)"
+stamp="$venv/.equivdp3-setup-$hash-${extras//,/_}"
 if [ -f "$stamp" ]; then
   echo "[setup] $venv is up to date (extras: $extras)"
   exit 0
@@ -34,6 +35,6 @@ if [[ ",$extras," == *",sim,"* ]]; then
   echo "[setup] installing robot assets: holosoma==0.0.3, holosoma-inference==0.1.3 (--no-deps)"
   "${pip[@]}" install --no-deps "holosoma==0.0.3" "holosoma-inference==0.1.3"
 fi
-rm -f "$venv"/.equivdp3-setup-*
+find "$venv" -maxdepth 1 -name '.equivdp3-setup-*' ! -name ".equivdp3-setup-$hash-*" -delete
 touch "$stamp"
 echo "[setup] done: $venv/bin/equivdp3"

@@ -28,7 +28,9 @@ def test_report_on_partial_tree_with_figures(tree, tmp_path):
     cam = verdict["camera-condition drop of EquivDP3 smaller than PointNet's"]
     assert cam["verdict"] == "reproduced" and "+2.0 vs PointNet +30.0" in cam["ours"]
     lead = verdict["EquivDP3 leads the low-data aggregate"]
-    assert lead["verdict"] == "reproduced" and "1/8 cells" in lead["ours"]
+    # 80 vs 70 of 100 episodes: a lead, but within the combined Wilson half-widths (~12)
+    assert lead["verdict"] == "not reproduced" and "1/8 cells" in lead["ours"]
+    assert "within noise" in lead["ours"]
     assert verdict["all encoders converge at 50-100 demos"]["verdict"] == "not measured"
     assert verdict["blind gap significant at n=5, 10 on Task 2 (ID)"]["verdict"] == "not measured"
     # CPU latencies: overhead +5 ms, over the 160 ms budget: honestly not reproduced.

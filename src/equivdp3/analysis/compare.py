@@ -79,8 +79,8 @@ def _low_data_lead(res: Results) -> Claim:
     )
     crit = (
         "EquivDP3's low-data (n = 5, 10) mean is above every other sighted encoder's, each pair "
-        "compared on the cells both have; 'within noise' when a margin is below the combined "
-        "aggregate half-width sqrt(h_a^2 + h_b^2)"
+        "compared on the cells both have, by more than the combined aggregate half-width "
+        "sqrt(h_a^2 + h_b^2) (a lead within that noise does not count)"
     )
     keys_all = _regime_keys(OURS, LOW_DATA)
     rivals = [e for e in _sighted_trained(res) if e != OURS]
@@ -110,7 +110,7 @@ def _low_data_lead(res: Results) -> Claim:
         paper_txt,
         crit,
         ours,
-        REPRODUCED if lead else NOT_REPRODUCED,
+        REPRODUCED if lead and not noisy else NOT_REPRODUCED,
     )
 
 
@@ -370,7 +370,13 @@ def _params(res: Results) -> Claim:
         {e: v[0] for e, v in res.parameters.items() if is_sighted(e) and len(v) == 1}
     )
     if OURS not in counts or len(counts) < 3:
-        return Claim(name, paper_txt, crit, "encoder_parameters missing from configs", NOT_MEASURED)
+        return Claim(
+            name,
+            paper_txt,
+            crit,
+            "fewer than three sighted encoders with an encoder_parameters count in config.json",
+            NOT_MEASURED,
+        )
     others = [v for e, v in counts.items() if e != OURS]
     ok = min(others) < counts[OURS] < max(others)
     ours = ", ".join(f"{encoder_label(e)} {v / 1000:.0f}k" for e, v in counts.items())

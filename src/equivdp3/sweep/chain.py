@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 import traceback
 from pathlib import Path
 from typing import Any
@@ -29,7 +30,11 @@ def limit_threads(threads: int | None) -> None:
         sys.modules["torch"].set_num_threads(threads)
 
 
-def run_chain(chain: Chain, state_dir: str, threads: int | None = None) -> dict[str, Any]:
+def run_chain(
+    chain: Chain, state_dir: str, threads: int | None = None, progress: bool = False
+) -> dict[str, Any]:
+    """``progress`` shows the jobs' own progress bars (for a launcher whose workers share the
+    terminal one at a time); a start and an end line per job are printed regardless."""
     limit_threads(threads)
     state = Path(state_dir)
     jobs: dict[str, str] = {}
@@ -39,9 +44,12 @@ def run_chain(chain: Chain, state_dir: str, threads: int | None = None) -> dict[
                 jobs[job.key] = "skipped"
                 continue
             write_marker(state, job.key, "running")
-            job.run()
+            print(f"[sweep] {job.key}: started", flush=True)
+            started = time.perf_counter()
+            job.run(progress=progress)
         except BaseException as e:  # recorded, then re-raised if it is a signal or exit
             write_marker(state, job.key, "failed", error=repr(e), traceback=traceback.format_exc())
+            print(f"[sweep] {job.key}: FAILED ({e!r})", flush=True)
             jobs[job.key] = "failed"
             for later in chain.jobs[i + 1 :]:
                 jobs[later.key] = "blocked"
@@ -49,5 +57,6 @@ def run_chain(chain: Chain, state_dir: str, threads: int | None = None) -> dict[
                 raise
             return {"chain": chain.key, "ok": False, "jobs": jobs, "error": repr(e)}
         write_marker(state, job.key, "done")
+        print(f"[sweep] {job.key}: done in {time.perf_counter() - started:.0f} s", flush=True)
         jobs[job.key] = "ran"
     return {"chain": chain.key, "ok": True, "jobs": jobs, "error": None}

@@ -18,7 +18,7 @@ class Job(Protocol):
 
     def is_done(self) -> bool: ...
 
-    def run(self) -> None: ...
+    def run(self, progress: bool = False) -> None: ...
 
 
 def run_dir_of(out: Path, task: str, encoder: str, n_demo: int, seed: int) -> Path:
@@ -53,10 +53,10 @@ class TrainJob:
 
         return train_is_done(Path(self.run_dir))
 
-    def run(self) -> None:
+    def run(self, progress: bool = False) -> None:
         from equivdp3.sweep.train_bridge import run_train
 
-        run_train(self)
+        run_train(self, progress=progress)
 
 
 @dataclass(frozen=True)
@@ -79,7 +79,7 @@ class EvalJob:
     def key(self) -> str:
         return f"eval/{self.label or self.task}/{self.condition}"
 
-    def config(self):
+    def config(self, progress: bool = False):
         from equivdp3.eval.config import EvalConfig
 
         return EvalConfig(
@@ -93,7 +93,7 @@ class EvalJob:
             workers=self.workers,
             device=self.device,
             max_steps=self.max_steps,
-            progress=False,
+            progress=progress,
         )
 
     def is_done(self) -> bool:
@@ -101,10 +101,10 @@ class EvalJob:
 
         return is_complete(self.config())
 
-    def run(self) -> None:
+    def run(self, progress: bool = False) -> None:
         from equivdp3.eval.evaluate import evaluate
 
-        evaluate(self.config())
+        evaluate(self.config(progress))
 
 
 @dataclass(frozen=True)
@@ -130,7 +130,7 @@ class GenerateJob:
 
         return ReplayDataset.open(self.dataset).n_episodes >= self.n
 
-    def run(self) -> None:
+    def run(self, progress: bool = False) -> None:
         from equivdp3.mimicgen.generate import run_command
         from equivdp3.sweep.exceptions import JobFailed
 
@@ -143,7 +143,7 @@ class GenerateJob:
             n=self.n,
             recipe=recipe,
             resume=Path(self.dataset).exists(),
-            progress=False,
+            progress=progress,
             **options,
         )
         if not report.complete:

@@ -27,7 +27,7 @@ def train_is_done(run_dir: Path) -> bool:
     return bool(latest and latest.get("finished"))
 
 
-def run_train(job: TrainJob, stop_after_epochs: int | None = None) -> None:
+def run_train(job: TrainJob, stop_after_epochs: int | None = None, progress: bool = False) -> None:
     """Train (or resume) the job's run. ``stop_after_epochs`` leaves it unfinished after that
     many epochs (the trainer's own hook; used to test that a sweep resumes it)."""
     from equivdp3.data.store import ReplayDataset
@@ -52,4 +52,4 @@ def run_train(job: TrainJob, stop_after_epochs: int | None = None) -> None:
         device=job.device,
         **overrides,
     )
-    train(cfg, resume=True, progress=False, stop_after_epochs=stop_after_epochs)
+    train(cfg, resume=True, progress=progress, stop_after_epochs=stop_after_epochs)

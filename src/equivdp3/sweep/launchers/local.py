@@ -37,7 +37,8 @@ class LocalLauncher(Launcher):
         ctx = mp.get_context("spawn")
         with ProcessPoolExecutor(max_workers=min(self.jobs, len(chains)), mp_context=ctx) as pool:
             threads = max(1, (os.cpu_count() or 1) // self.jobs)
-            futures = {pool.submit(run_chain, c, state_dir, threads): c for c in chains}
+            progress = self.jobs == 1  # one chain at a time: its progress bars stay readable
+            futures = {pool.submit(run_chain, c, state_dir, threads, progress): c for c in chains}
             for fut in as_completed(futures):
                 chain = futures[fut]
                 try:
