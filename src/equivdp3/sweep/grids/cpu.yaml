@@ -1,9 +1,10 @@
 # A reduced grid for a 2-core machine without a GPU: the cpu preset, the two low-data
 # budgets where the paper's claim lives, three encoders (ours, the PointNet it replaces and
 # the blind control, on both tasks), one training seed, 10 seeded episodes per condition.
-# Training is capped at 200 gradient steps of batch 16 (3200 windows): on 2 busy cores the
-# VN encoder trains at about 1 window/s against about 24 for PointNet and 60 blind, so the
-# paper's 100 epochs would take days here. A smoke-scale grid, not a replication.
+# Training is capped at 300 gradient steps of batch 16 (4800 windows), with a learning rate
+# of 1e-3 (the paper's 1e-4 barely moves the weights in so few steps): a cell trains in a
+# few minutes on 2 cores, where the paper's 100 epochs of its 50-100 episode budgets would
+# take many hours. A smoke-scale grid, not a replication.
 name: cpu
 preset: cpu
 # Datasets: the paper's recipes cut to 40 generated episodes (enough for a 90% training
@@ -27,5 +28,7 @@ eval_workers: 1
 experts: true
 device: cpu
 train:
-  max_steps: 200
+  max_steps: 300
   batch_size: 16
+  lr: 0.001
+  warmup_steps: 20
