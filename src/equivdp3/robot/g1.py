@@ -1,8 +1,8 @@
-"""Unitree G1 29-DoF constants: joint order, default pose, PD gains, arm servo settings.
+"""Unitree G1 29-DoF constants: joint order, default pose, effort limits, arm servo settings.
 
 The joint order is the locomotion policy's ``dof_names`` (facts.md section 4): left leg 6,
-right leg 6, waist yaw/roll/pitch, left arm 7, right arm 7. Gains are the policy's ONNX
-metadata ``kp``/``kd`` (rounded to 1e-3); the arm servo gains are the measured recipe of
+right leg 6, waist yaw/roll/pitch, left arm 7, right arm 7. The joint PD gains are the
+policy's, read from its ONNX metadata (``robot.locomotion.trained_gains``); the arm servo gains are the measured recipe of
 facts.md sections 7-8 (implicit position servos, kp 100 / kv 3, wrist pitch and yaw 60 / 2).
 """
 
@@ -54,13 +54,6 @@ DEFAULT_POSE = np.array(
     + (0.2, -0.2, 0.0, 0.6, 0.0, 0.0, 0.0),
     dtype=np.float64,
 )
-
-_KP_LEG = (40.179, 99.098, 40.179, 99.098, 28.501, 28.501)
-_KD_LEG = (2.558, 6.309, 2.558, 6.309, 1.814, 1.814)
-_KP_ARM = (14.251, 14.251, 14.251, 14.251, 14.251, 16.778, 16.778)
-_KD_ARM = (0.907, 0.907, 0.907, 0.907, 0.907, 1.068, 1.068)
-KP = np.array(_KP_LEG * 2 + (40.179, 28.501, 28.501) + _KP_ARM * 2)
-KD = np.array(_KD_LEG * 2 + (2.558, 1.814, 1.814) + _KD_ARM * 2)
 
 # Effort limits as trained (facts.md section 4), in JOINTS order.
 _EFFORT_LEG = (88.0, 139.0, 88.0, 139.0, 50.0, 50.0)

@@ -26,11 +26,13 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
 
+from equivdp3.robot import g1
 from equivdp3.robot.exceptions import LocomotionConfigError, LocomotionPolicyError
 from equivdp3.spec import CONTROL_HZ, PHYSICS_DT, SUBSTEPS
 
@@ -168,6 +170,15 @@ class OnnxLocomotionPolicy:
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float32).reshape(1, OBS_DIM)
         return self._session.run([self._output], {self._input: obs})[0][0].astype(np.float64)
+
+
+@cache
+def trained_gains(name: str = "ppo") -> tuple[np.ndarray, np.ndarray]:
+    """The joint PD gains (kp, kd) the named policy was trained with, from its ONNX metadata,
+    in ``g1.JOINTS`` order: the env's joint PD uses them on a fixed base too."""
+    meta = OnnxLocomotionPolicy.from_assets(name).meta
+    index = [meta.dof_names.index(n) for n in g1.JOINTS]
+    return meta.kp[index].copy(), meta.kd[index].copy()
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,7 @@ import numpy as np
 
 from equivdp3.robot import g1
 from equivdp3.robot.ik import ArmIKConfig
+from equivdp3.robot.locomotion import trained_gains
 from equivdp3.sim import transforms as tf
 from equivdp3.sim.conditions import ConditionConfig, EpisodeConditions, sample_conditions
 from equivdp3.sim.exceptions import CameraUnavailable, EpisodeNotStarted, InvalidConfig, SimError
@@ -175,7 +176,7 @@ class G1Env:
         # gravity feed-forward: the arms always; the legs and waist too on a fixed base, where
         # no leg policy corrects their sag (waist pitch sags 0.3 rad on the PD gains alone)
         self._ff_d = self._arm_d if not config.fixed_base else _as_slice(self._dadr)
-        kp, kd = g1.KP[g1.TORQUE_JOINTS].copy(), g1.KD[g1.TORQUE_JOINTS].copy()
+        kp, kd = (g[g1.TORQUE_JOINTS].copy() for g in trained_gains())
         if config.waist_gains is not None:
             kp[g1.WAIST], kd[g1.WAIST] = config.waist_gains
         self._pd = JointPD(kp, kd, g1.EFFORT_LIMITS[g1.TORQUE_JOINTS])
