@@ -8,6 +8,7 @@ import pytest
 import zarr
 
 from equivdp3.data import DatasetError, DatasetWriter, NotEnoughEpisodes, ReplayDataset, validate
+from equivdp3.data.exceptions import DatasetLocked
 
 ATTRS = {
     "task": "pick_place",
@@ -34,6 +35,10 @@ def test_append_reopen_and_read(tmp_path):
     w = DatasetWriter(path, attrs=ATTRS, extra_keys=("object_pose",), chunk_frames=4)
     for i, (pc, st, ac) in enumerate(eps[:2]):
         w.add_episode(pc, st, ac, {"seed": i}, extras={"object_pose": st[:, :3]})
+    # a second live writer is refused: two processes never interleave one store
+    with pytest.raises(DatasetLocked, match="another process"):
+        DatasetWriter(path, attrs=ATTRS, extra_keys=("object_pose",))
+    w.close()
     # resume: a new writer continues appending
     w = DatasetWriter(path, attrs=ATTRS, extra_keys=("object_pose",))
     assert w.n_episodes == 2
@@ -69,6 +74,7 @@ def test_crash_before_commit_keeps_last_complete_episode(tmp_path):
     root["data/point_cloud"].append(pc.astype(np.float32))
     root["data/state"].append(st.astype(np.float32))
     root.attrs["episode_meta"] = [{"seed": 0}, {"seed": 1}]
+    w.close()  # the crashed writer's process is gone: the kernel dropped its lock
     ds = ReplayDataset.open(path)
     assert ds.n_episodes == 1 and ds.trailing_frames == 4 and ds.episode_meta == [{"seed": 0}]
     w = DatasetWriter(path, attrs=ATTRS)  # reopen cuts the uncommitted frames and meta
@@ -161,6 +167,7 @@ def test_writer_rejects_bad_input(tmp_path):
     w.add_episode(pc, st, ac, meta={})
     with pytest.raises(DatasetError, match="shape"):
         w.add_episode(*episode(rng, 5, n=9), meta={})
+    w.close()
     with pytest.raises(DatasetError, match="condition"):
         DatasetWriter(tmp_path / "b.zarr", attrs={**ATTRS, "condition": "ood"})
     with pytest.raises(DatasetError, match="extra"):

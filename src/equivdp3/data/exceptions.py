@@ -15,3 +15,7 @@ class DatasetError(ValueError):
 
 class NotEnoughEpisodes(DatasetError):
     """A budget (n_demo) larger than the training split can supply."""
+
+
+class DatasetLocked(DatasetError):
+    """Another live process is appending to the same store."""

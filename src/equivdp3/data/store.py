@@ -19,6 +19,7 @@ store whose first ``len(episode_ends)`` episodes are complete. Readers trust
 
 from __future__ import annotations
 
+import fcntl
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -27,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from equivdp3.data.exceptions import DatasetError, NotEnoughEpisodes
+from equivdp3.data.exceptions import DatasetError, DatasetLocked, NotEnoughEpisodes
 
 POINT_CLOUD = "data/point_cloud"
 STATE = "data/state"
@@ -301,6 +302,21 @@ def _compressor(zarr_format: int, level: int):
     return BloscCodec(cname="zstd", clevel=level, shuffle="shuffle")
 
 
+def _lock_store(path: Path):
+    lock_path = path.with_name(path.name + ".lock")
+    lock_path.parent.mkdir(parents=True, exist_ok=True)
+    f = open(lock_path, "a+")  # noqa: SIM115  (held for the writer's lifetime)
+    try:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        f.close()
+        raise DatasetLocked(
+            f"{path} is being written by another process (lock {lock_path}); wait for it to "
+            "finish or stop it before resuming"
+        ) from None
+    return f
+
+
 class DatasetWriter:
     """Create a DP3-layout store, or reopen one, and append episodes one at a time.
 
@@ -309,6 +325,10 @@ class DatasetWriter:
     given attributes are updated. ``extra_keys`` names optional per-step arrays stored under
     ``data/``; every episode must supply exactly those. Chunks hold ``chunk_frames`` frames
     (point clouds) and 4x as many for the small arrays; Blosc-zstd compression.
+
+    A writer holds an exclusive ``flock`` on ``<store>.lock`` until ``close()`` (or until it
+    is garbage collected, or its process dies: the kernel then drops the lock), so two
+    processes never append to one store and interleave its episodes.
     """
 
     def __init__(
@@ -332,25 +352,42 @@ class DatasetWriter:
                 raise ValueError(f"invalid extra key {key!r}: a plain name other than the core")
         self.chunk_frames = chunk_frames
         self._compression_level = compression_level
+        self._lock = _lock_store(self.path)
         attrs = dict(attrs or {})
-        if self.path.exists():
-            self._reopen(attrs)
-        else:
-            missing = [k for k in REQUIRED_ATTRS if k not in attrs]
-            if missing:
-                raise DatasetError(
-                    f"creating {self.path}: attributes {missing} are missing; a new store "
-                    f"needs {list(REQUIRED_ATTRS)}"
+        try:
+            if self.path.exists():
+                self._reopen(attrs)
+            else:
+                missing = [k for k in REQUIRED_ATTRS if k not in attrs]
+                if missing:
+                    raise DatasetError(
+                        f"creating {self.path}: attributes {missing} are missing; a new store "
+                        f"needs {list(REQUIRED_ATTRS)}"
+                    )
+                self.root = _zarr().open_group(str(self.path), mode="w-", zarr_format=zarr_format)
+                self.zarr_format = zarr_format
+                self.root.create_group("data")
+                self.root.create_group("meta")
+                self.root.create_array(
+                    EPISODE_ENDS, shape=(0,), chunks=(4096,), dtype="int64", fill_value=0
                 )
-            self.root = _zarr().open_group(str(self.path), mode="w-", zarr_format=zarr_format)
-            self.zarr_format = zarr_format
-            self.root.create_group("data")
-            self.root.create_group("meta")
-            self.root.create_array(
-                EPISODE_ENDS, shape=(0,), chunks=(4096,), dtype="int64", fill_value=0
-            )
-            self._write_attrs(attrs, episode_meta=[])
-            self.episode_ends = np.zeros(0, dtype=np.int64)
+                self._write_attrs(attrs, episode_meta=[])
+                self.episode_ends = np.zeros(0, dtype=np.int64)
+        except BaseException:
+            self.close()
+            raise
+
+    def close(self) -> None:
+        """Release the store's lock (appending after this is an error of the caller)."""
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
+
+    def __enter__(self) -> DatasetWriter:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     # ----------------------------------------------------------------------------------
     def _write_attrs(self, attrs: Mapping[str, Any], episode_meta: list[dict]) -> None:

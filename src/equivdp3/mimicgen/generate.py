@@ -207,6 +207,7 @@ def generate(config: GenerateConfig) -> GenerationReport:
         writer.root.attrs["generation"] = _summary(log)
     finally:
         bar.close()
+        writer.close()
     summary = _summary(log)
     return GenerationReport(
         out=str(config.out),

@@ -235,6 +235,7 @@ def record_episodes(
         writer.add_episode(
             result.point_cloud, result.state, result.action, result.meta, result.extras
         )
+    writer.close()
     kept = writer.n_episodes - start
     return RecordSummary(
         str(path), attempts, kept, writer.n_episodes, dict(reasons), time.perf_counter() - t0

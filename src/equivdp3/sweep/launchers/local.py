@@ -1,13 +1,16 @@
 """Local launcher: a process pool on this machine (no Ray, no submitit).
 
 Processes are started with ``spawn`` so each chain gets a fresh interpreter (torch and
-MuJoCo threads do not survive ``fork``); ``jobs`` chains run at once.
+MuJoCo threads do not survive ``fork``); ``jobs`` chains run at once. On Linux a worker is
+killed when the sweep process dies, so a killed sweep leaves no orphan still writing the
+run directories that the next (resuming) sweep works in.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
@@ -15,6 +18,18 @@ from equivdp3.sweep.chain import run_chain
 from equivdp3.sweep.exceptions import LauncherError
 from equivdp3.sweep.jobs import Chain
 from equivdp3.sweep.launchers.base import Launcher
+
+
+def _die_with_parent() -> None:
+    """Ask the kernel to SIGTERM this worker when its parent exits (Linux prctl)."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import signal
+
+    pr_set_pdeathsig = 1
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(pr_set_pdeathsig, signal.SIGTERM, 0, 0, 0)
 
 
 class LocalLauncher(Launcher):
@@ -35,7 +50,9 @@ class LocalLauncher(Launcher):
             return []
         outcomes: dict[str, dict[str, Any]] = {}
         ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(self.jobs, len(chains)), mp_context=ctx) as pool:
+        with ProcessPoolExecutor(
+            max_workers=min(self.jobs, len(chains)), mp_context=ctx, initializer=_die_with_parent
+        ) as pool:
             threads = max(1, (os.cpu_count() or 1) // self.jobs)
             progress = self.jobs == 1  # one chain at a time: its progress bars stay readable
             futures = {pool.submit(run_chain, c, state_dir, threads, progress): c for c in chains}
