@@ -26,7 +26,6 @@ recorded, not acted on), so the box is released with its bottom about 0.5 m abov
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -34,8 +33,9 @@ import numpy as np
 from equivdp3.sim import scene
 from equivdp3.sim import transforms as tf
 from equivdp3.sim.conditions import EpisodeConditions
-from equivdp3.sim.env import EnvConfig, G1Env, TaskStatus
+from equivdp3.sim.env import EnvConfig, TaskStatus
 from equivdp3.sim.exceptions import InvalidConfig
+from equivdp3.sim.tasks.box_bin import BoxInBinEnv, check_box_ranges, make_task_env
 
 # The floor is in the cloud's crop only just above it: the bin's walls stay in view.
 _CAMERA = {"crop_min": (0.1, -0.6, -0.68), "crop_max": (1.2, 0.6, 0.8)}
@@ -75,31 +75,22 @@ class LocoManipConfig:
     sg3_distance: float = 0.60
 
     def __post_init__(self) -> None:
-        for name in ("box_mass", "box_x", "box_y", "box_yaw", "box_yaw_ood"):
-            lo, hi = getattr(self, name)
-            if lo > hi:
-                raise InvalidConfig(f"LocoManipConfig.{name} must be (lo, hi), got {(lo, hi)}")
-        if self.box_mass[0] <= 0:
-            raise InvalidConfig(f"box_mass must be positive, got {self.box_mass}")
+        check_box_ranges(self)
         if self.env.fixed_base:
             raise InvalidConfig("Task 1 walks: env.fixed_base must be False")
-        if self.box_yaw_ood[0] < max(abs(self.box_yaw[0]), abs(self.box_yaw[1])):
-            raise InvalidConfig(
-                f"box_yaw_ood {self.box_yaw_ood} must lie beyond the training range {self.box_yaw}"
-            )
         if not 0 < self.drop_height < self.shelf_height:
             raise InvalidConfig(
                 f"drop_height must lie between the floor and the shelf top "
                 f"({self.shelf_height}), got {self.drop_height}"
             )
-        for name in ("sg1_distance", "sg2_lift", "sg3_distance", "success_force", "success_speed"):
+        for name in ("sg1_distance", "sg2_lift", "sg3_distance"):
             if getattr(self, name) <= 0:
                 raise InvalidConfig(
                     f"LocoManipConfig.{name} must be > 0, got {getattr(self, name)}"
                 )
 
 
-class LocoManipEnv(G1Env):
+class LocoManipEnv(BoxInBinEnv):
     """``equivdp3.sim.make("loco_manip", condition=...)``."""
 
     task = "loco_manip"
@@ -112,15 +103,7 @@ class LocoManipEnv(G1Env):
         legs = LocomotionController(LocomotionConfig(policy=c.policy, torso_limits=c.torso_limits))
         super().__init__(c.env, condition, leg_controller=legs)
         m = self.model
-        self._box = m.body(scene.BOX_BODY).id
-        self._box_geom = m.geom(scene.BOX_GEOM).id
-        self._box_qadr = m.jnt_qposadr[m.joint("box_freejoint").id]
-        self._box_dadr = m.jnt_dofadr[m.joint("box_freejoint").id]
-        self._bin = m.body(scene.BIN_BODY).id
-        self._bin_geoms = np.array([g for g in range(m.ngeom) if m.geom_bodyid[g] == self._bin])
-        self._mass0 = m.body_mass[self._box]
-        self._inertia0 = m.body_inertia[self._box].copy()
-        self._force = np.zeros(6)
+        self._bind_box_and_bin()
         self._box_start_z = c.shelf_height + c.box_size[2] / 2
         self._lifted = False
         self._feet = np.array([m.body(f"{side}_ankle_roll_link").id for side in ("left", "right")])
@@ -145,50 +128,10 @@ class LocoManipEnv(G1Env):
         from equivdp3.robot.locomotion import stand_on_floor
 
         c = self.task_config
-        m, d = self.model, self.data
-        x = rng.uniform(*c.box_x)
-        y = rng.uniform(*c.box_y)
-        yaw_id = rng.uniform(*c.box_yaw)
-        yaw_ood = rng.choice([-1.0, 1.0]) * rng.uniform(*c.box_yaw_ood)
-        yaw = float(yaw_ood if conditions.object_out_of_range else yaw_id)
-        mass = float(rng.uniform(*c.box_mass))
-        m.body_mass[self._box] = mass
-        m.body_inertia[self._box] = self._inertia0 * (mass / self._mass0)
-        z = self._box_start_z
-        d.qpos[self._box_qadr : self._box_qadr + 7] = [
-            x,
-            y,
-            z,
-            np.cos(yaw / 2),
-            0,
-            0,
-            np.sin(yaw / 2),
-        ]
-        stand_on_floor(m, d, self._base_qadr, c.robot_xy, c.robot_yaw)
+        info = self._place_box(rng, conditions, self._box_start_z)
+        stand_on_floor(self.model, self.data, self._base_qadr, c.robot_xy, c.robot_yaw)
         self._lifted = False
-        return {"box_start": [float(x), float(y), float(z), yaw], "box_mass": mass}
-
-    # ---- judging --------------------------------------------------------------------------
-    def _box_bin_force(self) -> float:
-        """Total normal force between the box and any bin geom (N)."""
-        d = self.data
-        ncon = d.ncon
-        if ncon == 0:
-            return 0.0
-        g1_, g2_ = d.contact.geom1[:ncon], d.contact.geom2[:ncon]
-        box = (g1_ == self._box_geom) | (g2_ == self._box_geom)
-        other = np.where(g1_ == self._box_geom, g2_, g1_)
-        total = 0.0
-        for i in np.nonzero(box & np.isin(other, self._bin_geoms))[0]:
-            self._mj.mj_contactForce(self.model, d, int(i), self._force)
-            total += abs(self._force[0])
-        return total
-
-    def box_in_bin_footprint(self) -> bool:
-        c = self.task_config
-        world_T_bin = tf.make_T(self.data.xpos[self._bin], self.data.xmat[self._bin].reshape(3, 3))
-        local = tf.inv_T(world_T_bin) @ np.append(self.data.xpos[self._box], 1.0)
-        return bool(abs(local[0]) < c.bin_inner_xy[0] / 2 and abs(local[1]) < c.bin_inner_xy[1] / 2)
+        return info
 
     def evaluate(self) -> TaskStatus:
         c = self.task_config
@@ -204,9 +147,8 @@ class LocoManipEnv(G1Env):
         bin_xy = d.xpos[self._bin, :2]
         if self._lifted and np.linalg.norm(box_pos[:2] - bin_xy) < c.sg3_distance:
             reached.append("sg3")
-        speed = float(np.linalg.norm(d.qvel[self._box_dadr : self._box_dadr + 3]))
         in_bin = self.box_in_bin_footprint()
-        if speed < c.success_speed and in_bin and self._box_bin_force() > c.success_force:
+        if self.box_placed():
             reached.append("sg4")
             return TaskStatus(success=True, reached=tuple(reached))
         if self.leg_controller.fallen(d):
@@ -216,23 +158,13 @@ class LocoManipEnv(G1Env):
         return TaskStatus(reached=tuple(reached))
 
     def task_privileged(self) -> dict:
-        c = self.task_config
         d = self.data
-        world_R_box = d.xmat[self._box].reshape(3, 3)
-        # gravity-aligned box frame; the box is symmetric under a half turn, so its heading is
-        # taken within a quarter turn of the pelvis heading: the squeezed (y) faces stay the
-        # robot's left and right wherever the robot walks
+        # the box heading is taken within a quarter turn of the pelvis heading, wherever the
+        # robot walks (a world-based heading sent both hands to the wrong side after a turn)
         pelvis_yaw = tf.yaw_of(d.xmat[self._pelvis].reshape(3, 3))
-        yaw = pelvis_yaw + (tf.yaw_of(world_R_box) - pelvis_yaw + np.pi / 2) % np.pi - np.pi / 2
         return {
-            "world_T_box": tf.make_T(d.xpos[self._box], world_R_box),
-            "world_T_box_upright": tf.make_T(d.xpos[self._box], tf.rot_z(yaw)),
-            "world_T_bin": tf.make_T(d.xpos[self._bin], d.xmat[self._bin].reshape(3, 3)),
-            "box_velocity": d.qvel[self._box_dadr : self._box_dadr + 6].copy(),
-            "box_size": np.array(c.box_size),
-            "bin_inner_size": np.array([*c.bin_inner_xy, c.bin_wall_height]),
-            "box_start_z": self._box_start_z,
-            "shelf_height": c.shelf_height,
+            **self._box_bin_privileged(pelvis_yaw),
+            "shelf_height": self.task_config.shelf_height,
             "base_height_command": self.leg_controller.base_height,
             # where the robot stands: the feet midpoint does not sway with the pelvis
             "world_p_feet": d.xpos[self._feet].mean(axis=0),
@@ -243,15 +175,4 @@ def make_loco_manip(condition: str = "id", **options) -> LocoManipEnv:
     """Factory for ``sim.make``: ``options`` override LocoManipConfig fields; ``max_steps``,
     ``contact`` (a ContactConfig or a preset name) and the other EnvConfig fields go to its
     EnvConfig."""
-    env_fields = {f.name for f in dataclasses.fields(EnvConfig)}
-    env_options = {k: options.pop(k) for k in list(options) if k in env_fields}
-    if isinstance(env_options.get("contact"), str):
-        env_options["contact"] = scene.ContactConfig.preset(env_options["contact"])
-    known = {f.name for f in dataclasses.fields(LocoManipConfig)}
-    unknown = set(options) - known
-    if unknown:
-        raise InvalidConfig(
-            f"unknown loco_manip options {sorted(unknown)}; known: {sorted(known | env_fields)}"
-        )
-    env_config = dataclasses.replace(_default_env(), **env_options)
-    return LocoManipEnv(LocoManipConfig(env=env_config, **options), condition=condition)
+    return make_task_env(LocoManipEnv, LocoManipConfig, condition, options)
