@@ -1,12 +1,6 @@
 import pytest
-import torch
 
 
 @pytest.fixture(autouse=True)
-def one_thread():
-    """The test machine's cores are shared: torch's multi-threaded kernels spin badly when
-    oversubscribed, one thread is many times faster there."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+def _one_thread(one_thread):
+    """Every planner test runs on one torch thread (see tests/conftest.py)."""
