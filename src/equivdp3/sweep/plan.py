@@ -49,43 +49,33 @@ def plan(
                         overrides=dict(grid.train),
                     )
                     label = f"{task}/{encoder}/n{n_demo}/seed{seed}"
-                    evals = tuple(
-                        EvalJob(
-                            policy=str(run_dir),
-                            task=task,
-                            condition=c,
-                            episodes=grid.episodes,
-                            seed=grid.eval_seed,
-                            out=str(run_dir / "eval" / c),
-                            runner=grid.runner,
-                            workers=grid.eval_workers,
-                            device=grid.device,
-                            max_steps=grid.eval_max_steps,
-                            label=label,
-                        )
-                        for c in grid.conditions
-                    )
+                    evals = _eval_jobs(grid, str(run_dir), task, run_dir, label)
                     chains.append(Chain(label, (train, *evals), num_cpus, num_gpus))
         if grid.experts:
-            edir = expert_dir_of(out, task)
-            evals = tuple(
-                EvalJob(
-                    policy="expert",
-                    task=task,
-                    condition=c,
-                    episodes=grid.episodes,
-                    seed=grid.eval_seed,
-                    out=str(edir / "eval" / c),
-                    runner=grid.runner,
-                    workers=grid.eval_workers,
-                    device=grid.device,
-                    max_steps=grid.eval_max_steps,
-                    label=f"{task}/expert",
-                )
-                for c in grid.conditions
-            )
+            label = f"{task}/expert"
+            evals = _eval_jobs(grid, "expert", task, expert_dir_of(out, task), label)
             chains.append(Chain(f"{task}/expert", evals, num_cpus, 0.0))
     return chains
+
+
+def _eval_jobs(grid: Grid, policy: str, task: str, run_dir: Path, label: str) -> tuple:
+    """One evaluation of ``policy`` per grid condition, into ``run_dir/eval/<condition>``."""
+    return tuple(
+        EvalJob(
+            policy=policy,
+            task=task,
+            condition=c,
+            episodes=grid.episodes,
+            seed=grid.eval_seed,
+            out=str(run_dir / "eval" / c),
+            runner=grid.runner,
+            workers=grid.eval_workers,
+            device=grid.device,
+            max_steps=grid.eval_max_steps,
+            label=label,
+        )
+        for c in grid.conditions
+    )
 
 
 def plan_generation(grid: Grid, data_root: Path, num_cpus: float = 1.0) -> list[Chain]:
