@@ -125,6 +125,30 @@ def test_subgoals_success_and_failures(env):
     assert terminated and info["failure_reason"] == "fell"
 
 
+def test_the_body_cannot_walk_through_the_shelf(env):
+    """Legs, pelvis and torso collide with furniture: walking at the shelf is stopped there."""
+    from equivdp3.sim.scene import BODY_BIT, TABLE_GEOM
+
+    c = env.task_config
+    front_face_x = c.shelf_center_xy[0] - c.shelf_size_xy[0] / 2
+    m, d = env.model, env.data
+    shelf_geoms = {m.geom(TABLE_GEOM).id} | set(np.flatnonzero(m.geom_conaffinity == BODY_BIT))
+    body_geoms = set(np.flatnonzero(m.geom_contype == BODY_BIT))
+    env.reset(seed=0, capture_cloud=False)
+    walk = env.hold_command()
+    walk[Command.BASE_VEL] = (0.6, 0.0, 0.0)
+    touched, max_x = False, -np.inf
+    for _ in range(300):  # 6 s: without the body bit the pelvis ends 0.27 m past the face
+        obs, _, terminated, _, _ = env.step(walk, capture_cloud=False)
+        max_x = max(max_x, obs["state"][State.BASE_POS][0])
+        pairs = zip(d.contact.geom1, d.contact.geom2, strict=True)
+        touched |= any({a, b} & body_geoms and {a, b} & shelf_geoms for a, b in pairs)
+        if terminated:
+            break
+    assert touched
+    assert max_x < front_face_x
+
+
 def test_bad_options_are_named():
     with pytest.raises(InvalidConfig):
         sim.make("loco_manip", box_yaw=(0.3, 0.1))

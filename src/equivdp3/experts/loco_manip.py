@@ -10,8 +10,10 @@ Built, like the Task 2 expert, from object-centric segments that MimicGen can re
               squeeze   box_upright  palms 3 cm inside the faces (about 25 N per palm)
               lift      box_upright  the squeeze targets raised by 8 cm
     carry     back_off  pelvis       step back 0.25 m from the shelf
-              carry     bin          the carried box over the bin centre (stance follows)
-    place     lower     box_upright  the squeeze targets lowered by 5 cm (frame at start)
+              carry     bin          the carried box 10 cm short of the bin centre: the
+                                     shins stop at the near wall (stance follows)
+    place     lower     box_upright  the squeeze targets lowered by 5 cm and reached 8 cm
+                                     forward, over the bin (frame at start)
               release   box_upright  palms 8 cm outside the faces and 6 cm back: it drops in
 
 A navigation segment's goal is a planar pose in an object frame, so re-targeting it to a
@@ -98,6 +100,9 @@ class LocoManipExpertConfig:
     ready: tuple[float, float, float] = (0.12, 0.30, 0.12)  # left wrist, pelvis frame, walking
     lift: float = 0.08
     back_off: float = 0.25
+    carry_short: float = 0.10  # carry the box centre this far short of the bin centre: the
+    # robot's shins, 0.15 m ahead of the pelvis, collide with the near wall if it walks closer
+    reach: float = 0.08  # then reach forward while lowering: the arms reach ~0.31 m ahead
     lower: float = 0.05  # lower and the arms, reaching down, push the box forward in the hands
     open: float = 0.08
     withdraw: float = 0.06  # the palms also move back on release: an arm at its reach limit
@@ -171,11 +176,32 @@ class LocoManipExpert(SegmentExpert):
             wrists("lift", "grasp", "box_upright", half_y - c.squeeze, c.lift, 40, hold=10),
             Navigate("back_off", "carry", "pelvis", planar_T(-c.back_off, 0, 0), max_steps=200),
             Navigate(
-                "carry", "carry", "bin", planar_T(0, 0, np.pi / 2), moved="box", max_speed=0.35
+                "carry",
+                "carry",
+                "bin",
+                planar_T(0, -c.carry_short, np.pi / 2),
+                moved="box",
+                max_speed=0.35,
             ),
-            wrists("lower", "place", "box_upright", half_y - c.squeeze, -c.lower, 40, hold=10),
             wrists(
-                "release", "place", "box_upright", half_y + c.open, -c.lower, 25, 10, c.withdraw
+                "lower",
+                "place",
+                "box_upright",
+                half_y - c.squeeze,
+                -c.lower,
+                40,
+                10,
+                -c.reach,
+            ),
+            wrists(
+                "release",
+                "place",
+                "box_upright",
+                half_y + c.open,
+                -c.lower,
+                25,
+                10,
+                c.withdraw,
             ),
         ]
 

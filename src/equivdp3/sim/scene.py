@@ -9,8 +9,12 @@ this module changes, and why (facts.md sections 7, 8, 10):
 - Contact: elliptic cone, condim 4 with torsional friction 0.03 on the hands and the box (the
   torsional term stops the two single-point palm contacts acting as a hinge), noslip
   iterations. MuJoCo's defaults drop a squeezed box.
-- Only the hand capsules, the box, the feet (through the model's explicit floor pairs) and the
-  scene geoms collide: fewer contact candidates, a faster step.
+- Collision bits: the hand capsules, the box, the floor and the furniture share bit 1 (the
+  grasp); the rest of the robot's collision capsules (legs, pelvis, torso, head, upper arms)
+  are on bit 2, which only the static furniture (table or shelf, its legs, the bin) accepts.
+  The robot cannot walk or reach through furniture, while the body neither collides with
+  itself nor with the carried box, and the feet meet the floor only through the model's
+  explicit pairs: fewer contact candidates, a faster step.
 """
 
 from __future__ import annotations
@@ -29,6 +33,10 @@ BIN_BODY = "bin"
 TABLE_GEOM = "table_top"
 FLOOR_GEOM = "floor"
 MAIN_LIGHT = "main_light"
+
+GRASP_BIT = 1  # hands, box, floor, furniture
+BODY_BIT = 2  # the rest of the robot; only furniture accepts it
+FURNITURE_AFFINITY = GRASP_BIT | BODY_BIT
 
 
 @dataclass(frozen=True)
@@ -98,11 +106,11 @@ def build_robot_spec(*, fixed_base: bool, contact: ContactConfig | None = None):
     hands = {g1.LEFT_HAND_GEOM, g1.RIGHT_HAND_GEOM}
     for geom in spec.geoms:
         if geom.name in hands:
-            geom.contype, geom.conaffinity = 1, 1
+            geom.contype, geom.conaffinity = GRASP_BIT, GRASP_BIT
             geom.condim = 4
             geom.friction = list(contact.friction)
         elif geom.contype or geom.conaffinity:
-            geom.contype, geom.conaffinity = 0, 0  # feet keep their explicit floor pairs
+            geom.contype, geom.conaffinity = BODY_BIT, 0  # feet keep their explicit floor pairs
 
     arm_names = set(g1.ARM_JOINTS)
     servo = dict(
@@ -145,8 +153,8 @@ def _add_environment(spec) -> None:
         type=mujoco.mjtGeom.mjGEOM_PLANE,
         size=[0.0, 0.0, 0.05],
         material="grid",
-        contype=1,
-        conaffinity=1,
+        contype=GRASP_BIT,
+        conaffinity=GRASP_BIT,
     )
     world.add_light(
         name=MAIN_LIGHT,
@@ -161,7 +169,8 @@ def _add_environment(spec) -> None:
 
 
 def add_table(spec, *, center_xy, size_xy, height: float, thickness: float = 0.05) -> None:
-    """A static table: a collidable top slab whose upper face is at ``height``, visual legs."""
+    """A static table: a top slab whose upper face is at ``height`` on four legs; the legs
+    block the robot's body only (the box never reaches them on a successful episode)."""
     import mujoco
 
     world = spec.worldbody
@@ -173,8 +182,8 @@ def add_table(spec, *, center_xy, size_xy, height: float, thickness: float = 0.0
         size=[hx, hy, thickness / 2],
         pos=[cx, cy, height - thickness / 2],
         rgba=[0.55, 0.42, 0.3, 1.0],
-        contype=1,
-        conaffinity=1,
+        contype=GRASP_BIT,
+        conaffinity=FURNITURE_AFFINITY,
     )
     leg_h = (height - thickness) / 2
     for sx in (-1, 1):
@@ -185,7 +194,7 @@ def add_table(spec, *, center_xy, size_xy, height: float, thickness: float = 0.0
                 pos=[cx + sx * (hx - 0.04), cy + sy * (hy - 0.04), leg_h],
                 rgba=[0.4, 0.3, 0.2, 1.0],
                 contype=0,
-                conaffinity=0,
+                conaffinity=BODY_BIT,
             )
 
 
@@ -204,8 +213,8 @@ def add_box(spec, *, size, mass: float, contact: ContactConfig | None = None) ->
         rgba=[0.62, 0.43, 0.24, 1.0],
         condim=4,
         friction=list(contact.friction),
-        contype=1,
-        conaffinity=1,
+        contype=GRASP_BIT,
+        conaffinity=GRASP_BIT,
     )
 
 
@@ -238,8 +247,8 @@ def add_bin(spec, *, pos, yaw: float, inner_size_xy, wall_height: float, wall: f
             size=half,
             pos=offset,
             rgba=color,
-            contype=1,
-            conaffinity=1,
+            contype=GRASP_BIT,
+            conaffinity=FURNITURE_AFFINITY,
         )
 
 
