@@ -38,13 +38,14 @@ def test_report_on_partial_tree_with_figures(tree, tmp_path):
     assert verdict["the encoder is not the slow part of a chunk"]["verdict"] == "reproduced"
     assert verdict["every encoder within the 160 ms chunk budget"]["verdict"] == "not reproduced"
 
-    for stem in ("success_vs_demos", "subgoals_pick_place", "latency"):
+    for stem in ("success_vs_demos", "subgoals_pick_place", "drop_camera", "latency"):
         for ext in ("png", "pdf"):
             path = out / "figures" / f"{stem}.{ext}"
             assert path.stat().st_size > 1000
             assert f"figures/{stem}.png" in text
     assert (out / "figures" / "success_vs_demos.png").read_bytes()[:4] == b"\x89PNG"
     assert (out / "figures" / "latency.pdf").read_bytes()[:4] == b"%PDF"
+    assert not (out / "figures" / "drop_ood.png").exists()  # no OOD cells: no OOD figure
     tex = (out / "tables" / "main_results.tex").read_text()
     assert r"80.00 $\pm$ 7.77" in tex and r"\begin{tabular}" in tex
     assert "(tables/main_results.tex)" in text

@@ -11,6 +11,7 @@ from pathlib import Path
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from equivdp3.analysis.aggregates import Drop
 from equivdp3.analysis.behaviour import Latency
 from equivdp3.analysis.cells import CellKey, Cells
 from equivdp3.analysis.labels import (
@@ -46,6 +47,17 @@ def _save(fig: Figure, out_dir: Path, stem: str) -> list[Path]:
         fig.savefig(path, dpi=150, bbox_inches="tight")
         paths.append(path)
     return paths
+
+
+def _legend_entries(axes) -> tuple[list, list[str]]:
+    """One legend for several panels: each label once, in first-seen order."""
+    handles, labels = [], []
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    return handles, labels
 
 
 def _color(encoder: str, i: int) -> str:
@@ -98,13 +110,7 @@ def success_vs_demos(cells: Cells, out_dir: Path) -> list[Path]:
                 ax.set_xlabel("demonstrations")
             if c == 0:
                 ax.set_ylabel("success (%)")
-    handles, labels = axes[0][0].get_legend_handles_labels()
-    for row in axes:
-        for ax in row:
-            for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
-                if lab not in labels:
-                    handles.append(h)
-                    labels.append(lab)
+    handles, labels = _legend_entries(ax for row in axes for ax in row)
     fig.legend(
         handles,
         labels,
@@ -163,6 +169,53 @@ def subgoal_bars(
         )
         paths += _save(fig, out_dir, f"subgoals_{task}")
     return paths
+
+
+def drop_bars(drop_list: list[Drop], out_dir: Path) -> list[Path]:
+    """The paper's OOD-drop figure: ID minus the other condition's success, in points, bars per
+    encoder grouped by task, one panel per budget (the paper shows n = 100 and n = 10)."""
+    if not drop_list:
+        return []
+    to_condition = drop_list[0].to_condition
+    by = {(d.task, d.encoder, d.n_demo): d for d in drop_list}
+    tasks = order_tasks({d.task for d in drop_list})
+    encoders = order_encoders({d.encoder for d in drop_list})
+    budgets = budgets_order({d.n_demo for d in drop_list})
+    fig = Figure(figsize=(3.6 * len(budgets), 3.0))
+    axes = fig.subplots(1, len(budgets), squeeze=False, sharey=True)[0]
+    width = 0.8 / len(encoders)
+    for ax, n in zip(axes, budgets, strict=True):
+        for i, enc in enumerate(encoders):
+            pts = [(j, by[(t, enc, n)]) for j, t in enumerate(tasks) if (t, enc, n) in by]
+            if not pts:
+                continue
+            bars = ax.bar(
+                [j + (i - (len(encoders) - 1) / 2) * width for j, _ in pts],
+                [d.drop for _, d in pts],
+                width,
+                color=_color(enc, i),
+                label=encoder_label(enc),
+            )
+            ax.bar_label(bars, fmt="%+.0f", fontsize=6)  # a zero drop has no visible bar
+        ax.axhline(0.0, color="black", linewidth=0.8)
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(min(lo, -5.0), max(hi, 5.0))  # at least +-5 points, even if all are zero
+        ax.set_xticks(range(len(tasks)))
+        ax.set_xticklabels([task_title(t) for t in tasks], fontsize=8)
+        ax.set_title(f"n = {n}", fontsize=9)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].set_ylabel(f"ID - {condition_label(to_condition)} (points)")
+    fig.suptitle(f"ID -> {condition_label(to_condition)} success-rate drop", fontsize=10, y=1.04)
+    handles, labels = _legend_entries(axes)
+    fig.legend(
+        handles,
+        labels,
+        loc="lower center",
+        ncol=len(labels),
+        fontsize=8,
+        bbox_to_anchor=(0.5, -0.1),
+    )
+    return _save(fig, out_dir, f"drop_{to_condition}")
 
 
 def latency_bars(latency: dict[str, Latency], out_dir: Path) -> list[Path]:

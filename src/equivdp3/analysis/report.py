@@ -581,6 +581,8 @@ def build_report(
         fig_dir = out / "figures"
         fig_paths += fig.success_vs_demos(res.cells, fig_dir)
         fig_paths += fig.subgoal_bars(res.cells, res.subgoals, fig_dir)
+        fig_paths += fig.drop_bars(res.ood_drops, fig_dir)
+        fig_paths += fig.drop_bars(res.camera_drops, fig_dir)
         if res.latency:
             fig_paths += fig.latency_bars(res.latency, fig_dir)
     lines = [
