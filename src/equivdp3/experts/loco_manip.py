@@ -19,8 +19,8 @@ Built, like the Task 2 expert, from object-centric segments that MimicGen can re
 A navigation segment's goal is a planar pose in an object frame, so re-targeting it to a
 transformed pre-grasp stance is the same composition as for wrist targets. Navigation is
 closed-loop on the privileged pelvis pose (the policy under-shoots turns by about 10 % and
-forward speed by about 20 %, facts.md 8): far from the goal it turns to the bearing and walks
-forward, near it it corrects x, y and heading together, and inside the tolerance it commands
+forward speed by about 20 %, facts.md 8): far from the goal it turns to the bearing (holding
+the spot where the turn began: turning in place the gait drifts) and walks forward, near it it corrects x, y and heading together, and inside the tolerance it commands
 zero (the gait clock stops and the pelvis stops swaying) and checks the pose again once
 standing. Hands stay open (entries 0-1 = 0), as in the paper's Task 1.
 
@@ -212,6 +212,7 @@ class LocoManipExpert(SegmentExpert):
         self._standing = 0
         self._frozen_T: np.ndarray | None = None
         self._stance_offset: np.ndarray | None = None
+        self._turn_anchor: np.ndarray | None = None
 
     def _next_command(self) -> np.ndarray:
         priv = getattr(self, "_chunk_priv", None) or self.env.privileged()
@@ -236,6 +237,7 @@ class LocoManipExpert(SegmentExpert):
         return cmd
 
     def _begin_navigation(self, seg: Navigate, priv) -> None:
+        self._turn_anchor = None
         if seg.frame == "pelvis":
             self._frozen_T = planar_T(*planar_of(priv["world_T_pelvis"]))
 
@@ -283,17 +285,30 @@ class LocoManipExpert(SegmentExpert):
         if dist > c.far_distance:
             bearing_err = wrap(np.arctan2(delta[1], delta[0]) - pose[2])
             wz = np.clip(c.gain_bearing * bearing_err, -c.max_turn_rate, c.max_turn_rate)
-            vx = min(seg.max_speed, c.gain_far * dist) * max(0.0, np.cos(bearing_err)) ** 4
+            if np.cos(bearing_err) < 0.5:  # turning on the spot: the gait drifts (0.4 m over a
+                # 2 rad turn, into the shelf), so hold the spot where the turn began
+                if self._turn_anchor is None:
+                    self._turn_anchor = pose[:2].copy()
+                vx, vy, _ = self._p_control(
+                    np.append(heading.T @ (self._turn_anchor - pose[:2]), 0)
+                )
+                return np.array([vx, vy, wz]), False
+            self._turn_anchor = None
+            vx = min(seg.max_speed, c.gain_far * dist) * np.cos(bearing_err) ** 4
             return np.array([vx, 0.0, wz]), False
-        cos, sin = np.cos(pose[2]), np.sin(pose[2])
-        ex, ey = cos * delta[0] + sin * delta[1], -sin * delta[0] + cos * delta[1]
-        back = c.backward_gain if ex < 0 else 1.0  # the policy walks backwards at ~25 %
-        err = np.array([ex, ey, yaw_err])
-        vel = np.array([back * c.gain_xy[0], c.gain_xy[1], c.gain_yaw]) * err
-        lim = np.array(c.near_speed) * [back, 1, 1]
-        vel = np.clip(vel, -lim, lim)
+        self._turn_anchor = None
+        err = np.append(heading.T @ delta, yaw_err)  # body frame x, y and heading
+        vel = self._p_control(err)
         # below about min_speed the gait steps in place: lift the axes still off target
         off = np.abs(err) > 0.5 * np.array([tolerance[0], tolerance[0], tolerance[1]])
-        floor = np.array(c.min_speed) * [back, 1, 1]
+        floor = np.array(c.min_speed) * [c.backward_gain if err[0] < 0 else 1.0, 1, 1]
         vel = np.where(off, np.sign(vel) * np.maximum(np.abs(vel), floor), vel)
         return vel, False
+
+    def _p_control(self, err: np.ndarray) -> np.ndarray:
+        """Body-frame (x, y, heading) error to a velocity command, clipped to ``near_speed``."""
+        c = self.config
+        back = c.backward_gain if err[0] < 0 else 1.0  # the policy walks backwards at ~25 %
+        vel = np.array([back * c.gain_xy[0], c.gain_xy[1], c.gain_yaw]) * err
+        lim = np.array(c.near_speed) * [back, 1, 1]
+        return np.clip(vel, -lim, lim)
