@@ -20,9 +20,9 @@ A navigation segment's goal is a planar pose in an object frame, so re-targeting
 transformed pre-grasp stance is the same composition as for wrist targets. Navigation is
 closed-loop on the privileged pelvis pose (the policy under-shoots turns by about 10 % and
 forward speed by about 20 %, facts.md 8): far from the goal it turns to the bearing (holding
-the spot where the turn began: turning in place the gait drifts) and walks forward, near it it corrects x, y and heading together, and inside the tolerance it commands
-zero (the gait clock stops and the pelvis stops swaying) and checks the pose again once
-standing. Hands stay open (entries 0-1 = 0), as in the paper's Task 1.
+the spot where the turn began: turning in place, the gait drifts) and walks forward, near it
+it corrects x, y and heading together, and inside the tolerance it commands zero (the gait
+clock stops and the pelvis stops swaying) and checks the pose again once standing. Hands stay open (entries 0-1 = 0), as in the paper's Task 1.
 
 Policy contract (docs/architecture.md) through ``SegmentExpert``; closed-loop, one command per
 step by default; reads ``env.privileged()``.
@@ -152,6 +152,8 @@ class LocoManipExpert(SegmentExpert):
     def plan(self, privileged: dict[str, Any]) -> list:
         c = self.config
         half_y = privileged["box_size"][1] / 2 + HAND_RADIUS
+        grip = half_y - c.squeeze
+        carry_T = planar_T(0, -c.carry_short, np.pi / 2)  # the box's goal in the bin frame
         x = -CAPSULE_AHEAD
         lx, ly, lz = c.ready
 
@@ -172,36 +174,13 @@ class LocoManipExpert(SegmentExpert):
                 max_steps=300,
             ),
             wrists("pregrasp", "grasp", "box_upright", half_y + c.pre, 0.0, 40),
-            wrists("squeeze", "grasp", "box_upright", half_y - c.squeeze, 0.0, 40, hold=5),
-            wrists("lift", "grasp", "box_upright", half_y - c.squeeze, c.lift, 40, hold=10),
+            wrists("squeeze", "grasp", "box_upright", grip, 0.0, 40, hold=5),
+            wrists("lift", "grasp", "box_upright", grip, c.lift, 40, hold=10),
             Navigate("back_off", "carry", "pelvis", planar_T(-c.back_off, 0, 0), max_steps=200),
-            Navigate(
-                "carry",
-                "carry",
-                "bin",
-                planar_T(0, -c.carry_short, np.pi / 2),
-                moved="box",
-                max_speed=0.35,
-            ),
+            Navigate("carry", "carry", "bin", carry_T, moved="box", max_speed=0.35),
+            wrists("lower", "place", "box_upright", grip, -c.lower, 40, 10, -c.reach),
             wrists(
-                "lower",
-                "place",
-                "box_upright",
-                half_y - c.squeeze,
-                -c.lower,
-                40,
-                10,
-                -c.reach,
-            ),
-            wrists(
-                "release",
-                "place",
-                "box_upright",
-                half_y + c.open,
-                -c.lower,
-                25,
-                10,
-                c.withdraw,
+                "release", "place", "box_upright", half_y + c.open, -c.lower, 25, 10, c.withdraw
             ),
         ]
 
