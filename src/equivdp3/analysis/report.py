@@ -59,10 +59,11 @@ def _trained_encoders(res: Results) -> list[str]:
 def _section_overview(res: Results) -> list[str]:
     col = res.collection
     episodes = sum(ev.trials for ev in col.evaluations)
+    root = col.root.relative_to(Path.cwd()) if col.root.is_relative_to(Path.cwd()) else col.root
     lines = [
         "# EquivDP3 reproduction report",
         "",
-        f"Built from `{col.root}`: {col.files_read} episodes.jsonl file(s), "
+        f"Built from `{root}`: {col.files_read} episodes.jsonl file(s), "
         f"{len(col.evaluations)} pooled evaluation(s), {episodes} episodes, "
         f"{len(res.cells)} cell(s). Every number below is computed from those per-episode "
         "records; none is entered by hand (the paper's numbers in the comparison section come "
