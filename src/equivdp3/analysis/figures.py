@@ -44,20 +44,28 @@ def _save(fig: Figure, out_dir: Path, stem: str) -> list[Path]:
     paths = []
     for ext in ("png", "pdf"):
         path = out_dir / f"{stem}.{ext}"
-        fig.savefig(path, dpi=150, bbox_inches="tight")
+        metadata = {"CreationDate": None} if ext == "pdf" else None  # same logs, same bytes
+        fig.savefig(path, dpi=150, bbox_inches="tight", metadata=metadata)
         paths.append(path)
     return paths
 
 
-def _legend_entries(axes) -> tuple[list, list[str]]:
-    """One legend for several panels: each label once, in first-seen order."""
+def _legend_below(fig: Figure, axes, y: float) -> None:
+    """One legend under several panels: each label once, in first-seen order."""
     handles, labels = [], []
     for ax in axes:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             if lab not in labels:
                 handles.append(h)
                 labels.append(lab)
-    return handles, labels
+    fig.legend(
+        handles,
+        labels,
+        loc="lower center",
+        ncol=min(len(labels), 7),
+        fontsize=8,
+        bbox_to_anchor=(0.5, y),
+    )
 
 
 def _color(encoder: str, i: int) -> str:
@@ -110,15 +118,7 @@ def success_vs_demos(cells: Cells, out_dir: Path) -> list[Path]:
                 ax.set_xlabel("demonstrations")
             if c == 0:
                 ax.set_ylabel("success (%)")
-    handles, labels = _legend_entries(ax for row in axes for ax in row)
-    fig.legend(
-        handles,
-        labels,
-        loc="lower center",
-        ncol=min(len(labels), 7),
-        fontsize=8,
-        bbox_to_anchor=(0.5, -0.02),
-    )
+    _legend_below(fig, [ax for row in axes for ax in row], -0.02)
     fig.subplots_adjust(bottom=0.18 if len(conditions) == 1 else 0.1)
     return _save(fig, out_dir, "success_vs_demos")
 
@@ -158,15 +158,7 @@ def subgoal_bars(
             ax.grid(axis="y", alpha=0.3)
         axes[0].set_ylabel("reached (%)")
         fig.suptitle(f"{task_title(task)}: subgoals reached", fontsize=10, y=1.06)
-        handles, labels = axes[0].get_legend_handles_labels()
-        fig.legend(
-            handles,
-            labels,
-            loc="lower center",
-            ncol=len(labels),
-            fontsize=8,
-            bbox_to_anchor=(0.5, -0.08),
-        )
+        _legend_below(fig, axes, -0.08)
         paths += _save(fig, out_dir, f"subgoals_{task}")
     return paths
 
@@ -206,15 +198,7 @@ def drop_bars(drop_list: list[Drop], out_dir: Path) -> list[Path]:
         ax.grid(axis="y", alpha=0.3)
     axes[0].set_ylabel(f"ID - {condition_label(to_condition)} (points)")
     fig.suptitle(f"ID -> {condition_label(to_condition)} success-rate drop", fontsize=10, y=1.04)
-    handles, labels = _legend_entries(axes)
-    fig.legend(
-        handles,
-        labels,
-        loc="lower center",
-        ncol=len(labels),
-        fontsize=8,
-        bbox_to_anchor=(0.5, -0.1),
-    )
+    _legend_below(fig, axes, -0.1)
     return _save(fig, out_dir, f"drop_{to_condition}")
 
 
