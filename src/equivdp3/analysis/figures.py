@@ -24,6 +24,7 @@ from equivdp3.analysis.labels import (
     order_conditions,
     order_encoders,
     order_tasks,
+    task_label,
     task_title,
 )
 
@@ -190,12 +191,12 @@ def drop_bars(drop_list: list[Drop], out_dir: Path) -> list[Path]:
             )
             ax.bar_label(bars, fmt="%+.0f", fontsize=6)  # a zero drop has no visible bar
         ax.axhline(0.0, color="black", linewidth=0.8)
-        lo, hi = ax.get_ylim()
-        ax.set_ylim(min(lo, -5.0), max(hi, 5.0))  # at least +-5 points, even if all are zero
         ax.set_xticks(range(len(tasks)))
-        ax.set_xticklabels([task_title(t) for t in tasks], fontsize=8)
+        ax.set_xticklabels([task_label(t) for t in tasks], fontsize=8)
         ax.set_title(f"n = {n}", fontsize=9)
         ax.grid(axis="y", alpha=0.3)
+    values = [d.drop for d in drop_list]  # the panels share y: at least +-5 points, room for labels
+    axes[0].set_ylim(min(-5.0, min(values) - 3.0), max(5.0, max(values) + 3.0))
     axes[0].set_ylabel(f"ID - {condition_label(to_condition)} (points)")
     fig.suptitle(f"ID -> {condition_label(to_condition)} success-rate drop", fontsize=10, y=1.04)
     _legend_below(fig, axes, -0.1)
