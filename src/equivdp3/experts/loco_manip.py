@@ -22,7 +22,8 @@ closed-loop on the privileged pelvis pose (the policy under-shoots turns by abou
 forward speed by about 20 %, facts.md 8): far from the goal it turns to the bearing (holding
 the spot where the turn began: turning in place, the gait drifts) and walks forward, near it
 it corrects x, y and heading together, and inside the tolerance it commands zero (the gait
-clock stops and the pelvis stops swaying) and checks the pose again once standing. Hands stay open (entries 0-1 = 0), as in the paper's Task 1.
+clock stops and the pelvis stops swaying) and checks the pose again once standing. Hands stay
+open (entries 0-1 = 0), as in the paper's Task 1.
 
 Policy contract (docs/architecture.md) through ``SegmentExpert``; closed-loop, one command per
 step by default; reads ``env.privileged()``.
