@@ -259,17 +259,15 @@ def record_cmd(
 ) -> None:
     """Record scripted-expert episodes (clouds, state, commands, MimicGen extras, subtask
     boundaries) into a DP3-layout zarr store."""
-    from equivdp3 import experts, sim
-    from equivdp3.sim.record import record_episodes
+    from equivdp3 import experts
 
-    env = sim.make(task, condition=condition)
-    summary = record_episodes(
+    summary = experts.record(
+        task,
         out,
-        env,
-        lambda e: experts.make(task, e),
-        range(seed, seed + max_attempts),
         episodes,
-        generator=f"expert:{task}",
+        condition=condition,
+        seed=seed,
+        max_attempts=max_attempts,
         keep_failures=keep_failures,
     )
     typer.echo("\n".join(summary.lines()))

@@ -24,7 +24,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from equivdp3.experts.loco_manip import LocoManipExpert, Navigate
+from equivdp3.experts.loco_manip import LocoManipExpert, Navigate, planar_T
 from equivdp3.mimicgen import retarget as rt
 from equivdp3.mimicgen.exceptions import AnnotationError
 from equivdp3.spec import Command
@@ -32,19 +32,10 @@ from equivdp3.spec import Command
 C = Command
 
 
-def planar_T(xyyaw: np.ndarray) -> np.ndarray:
-    x, y, yaw = (float(v) for v in xyyaw)
-    c, s = np.cos(yaw), np.sin(yaw)
-    out = np.eye(4)
-    out[:2, :2] = [[c, -s], [s, c]]
-    out[:2, 3] = x, y
-    return out
-
-
 def stance_goal(world_T_obj_src: np.ndarray, world_T_moved_src_end: np.ndarray) -> np.ndarray:
     """``frame_T_goal``: the source's final stance (planar) relative to its reference object."""
-    world_T_obj = planar_T(rt.planar(world_T_obj_src))
-    return rt.inv(world_T_obj) @ planar_T(rt.planar(world_T_moved_src_end))
+    world_T_obj = planar_T(*rt.planar(world_T_obj_src))
+    return rt.inv(world_T_obj) @ planar_T(*rt.planar(world_T_moved_src_end))
 
 
 class StanceWalker(LocoManipExpert):

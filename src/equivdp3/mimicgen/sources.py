@@ -197,22 +197,15 @@ def make_sources(
     seed: int = 0,
     max_attempts: int = 200,
 ) -> int:
-    """Record ``k`` successful expert episodes of ``task`` into ``path`` (``sim.record``, the
-    same as ``equivdp3 record``); a store that already holds ``k`` is left as it is. Returns
+    """Record ``k`` successful expert episodes of ``task`` into ``path`` (``experts.record``,
+    the same as ``equivdp3 record``); a store that already holds ``k`` is left as it is. Returns
     the number of episodes the store holds."""
-    from equivdp3 import experts, sim
-    from equivdp3.sim.record import record_episodes
+    from equivdp3 import experts
 
     if k < 1:
         raise SourceError(f"make_sources needs k >= 1 source episodes, got {k}")
-    env = sim.make(task, condition=condition)
-    summary = record_episodes(
-        path,
-        env,
-        lambda e: experts.make(task, e),
-        range(seed, seed + max_attempts),
-        k,
-        generator=f"expert:{task}",
+    summary = experts.record(
+        task, path, k, condition=condition, seed=seed, max_attempts=max_attempts
     )
     if summary.total < k:
         raise SourceError(
