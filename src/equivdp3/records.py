@@ -5,11 +5,24 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+# How an episode ended (the tasks' ``end_stage``), in task order: the failure taxonomy
+END_STAGES = (
+    "never_lifted",  # the box never rose off its support (not grasped, or not lifted)
+    "dropped",  # lifted, then fell outside the bin
+    "held_short_of_bin",  # still held, off its support, outside the bin's footprint
+    "missed_bin",  # lifted, then put down (at rest) outside the bin
+    "held_over_bin",  # in or over the bin's footprint, never set down on its floor
+    "fell",  # the robot fell
+    "placed",  # success
+)
+
 
 @dataclass
 class EpisodeRecord:
     """One evaluated episode. ``subgoals`` maps a subgoal name to the control step at which it
-    was first reached, or None if never reached (Task 1: sg1..sg4; Task 2: pick, place)."""
+    was first reached, or None if never reached (Task 1: sg1..sg4; Task 2: pick, place).
+    ``end_stage``: where the episode ended (one of ``END_STAGES``); None in logs written
+    before it was recorded."""
 
     episode: int
     seed: int
@@ -25,6 +38,7 @@ class EpisodeRecord:
     clipped: int = 0
     num_envs: int = 1
     runner: str = "sync"
+    end_stage: str | None = None
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)

@@ -45,3 +45,21 @@ def test_record_one_episode_and_resume(tmp_path):
     summary = record_episodes(path, env, make, [5, 6], 2, generator="expert:pick_place")
     assert summary.kept == 1 and summary.total == 2 and summary.attempts == 1
     assert [m["seed"] for m in ReplayDataset.open(path).episode_meta] == [5, 6]
+
+
+def test_recorded_demos_hold_the_whole_task(tmp_path):
+    """Demos run past the first successful step (the box touching the bin floor while still
+    squeezed) through the release and the retreat: ended at success, no demo ever showed a
+    planner how to let go."""
+    from equivdp3.data.store import ReplayDataset
+
+    summary = experts.record("pick_place", tmp_path / "d.zarr", 1, seed=5, max_attempts=3)
+    assert summary.kept == 1
+    data = ReplayDataset.open(tmp_path / "d.zarr")
+    meta, hands = data.episode_meta[0], data.episode(0)["action"][:, :2]
+    placed = meta["subgoals"]["place"]
+    assert meta["success"] and placed < meta["length"] - 20
+    assert (
+        hands[placed - 1].min() == 1 and hands[-1].max() == 0
+    )  # squeezed when placed, open at the end
+    assert [s[0] for s in meta["segment_log"]][-2:] == ["release", "retreat"]

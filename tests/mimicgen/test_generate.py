@@ -34,7 +34,7 @@ def sources_path(tmp_path_factory):
 def env():
     from equivdp3 import sim
 
-    return sim.make(TASK)
+    return sim.make(TASK, end_on_success=False)  # as generation runs it (whole_task)
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +86,10 @@ def test_generation_keeps_successes_and_writes_a_valid_store(reference):
     for i, meta in enumerate(ds.episode_meta):
         start, stop = ds.episode_bounds(i)
         assert meta["n_steps"] == stop - start
-        assert meta["subgoals"]["place"] == stop - start  # ends at the success step
+        # the whole task: placed (success check passed) before the end, then released
+        assert meta["subgoals"]["place"] < stop - start
+        hands = ds.episode(i)["action"][:, :2]
+        assert hands[meta["subgoals"]["place"]].min() == 1 and hands[-1].max() == 0
         assert [s["name"] for s in meta["subtasks"]] == [s.name for s in subtasks_for(TASK)]
     assert ds.attrs["generator"] == "equivdp3.mimicgen" and ds.attrs["task"] == TASK
     assert len(ds.attrs["sources"]["names"]) == 2

@@ -159,6 +159,34 @@ def test_normalizer_maps_range_and_survives_constant_dims():
     torch.testing.assert_close(norm.unnormalize(y), x)
 
 
+def test_normalizer_bounds_the_gain_of_nearly_constant_dims():
+    # Task 2's torso pose spans ~2e-6 in the data: plain min-max turned a 0.1 mm deviation
+    # into an input of ~100; the minimum span keeps it at the scale of the physical change
+    x = torch.tensor([[0.0, 0.300000], [1.0, 0.300002]])
+    norm = MinMaxNormalizer(2, min_span=0.02, clip=2.0).fit(x)
+    moved = norm.normalize(torch.tensor([[0.5, 0.300101]]))
+    assert abs(float(moved[0, 1])) < 0.02
+    assert float(norm.normalize(torch.tensor([[0.5, 1.0]]))[0, 1]) == 2.0  # clamped
+    torch.testing.assert_close(norm.normalize(x)[:, 0], torch.tensor([-1.0, 1.0]))
+
+
+def test_planner_pins_constant_commands(tmp_path):
+    """Command entries the training data never varies come out at their training value
+    exactly, whatever the network predicts; the mask travels with the saved model."""
+    cfg = preset("cpu", encoder="blind", state_dim=5, action_dim=4, horizon=8, n_action_steps=4)
+    planner = DP3Planner(cfg, seed=0)
+    action = torch.randn(50, 4)
+    action[:, 2] = 0.793
+    planner.fit_normalizers(action, torch.randn(50, 5))
+    planner.save_pretrained(tmp_path / "p")
+    loaded = DP3Planner.from_pretrained(tmp_path / "p")
+    obs = {"point_cloud": np.zeros((16, 3), np.float32), "state": np.zeros(5, np.float32)}
+    chunk = loaded.predict_action_chunk([obs, obs])
+    assert loaded.action_normalizer.constant.tolist() == [False, False, True, False]
+    assert np.all(chunk[:, 2] == np.float32(0.793))
+    assert np.ptp(chunk[:, 0]) > 0  # the others are predicted
+
+
 def test_gemm_conv_matches_conv1d():
     torch.manual_seed(0)
     for conv in (torch.nn.Conv1d(16, 24, 5, padding=2), torch.nn.Conv1d(16, 16, 3, 2, 1)):
@@ -209,3 +237,15 @@ def test_config_validation_names_the_field():
         preset("gpu")
     with pytest.raises(PolicyConfigError, match="n_groups"):
         preset("cpu", down_dims=(12, 24, 48))
+
+
+def test_auto_precision_follows_the_cpu_flags(monkeypatch):
+    """``auto`` takes the bf16 copy only where the CPU has AMX bf16 tiles (faked both ways)."""
+    from equivdp3.policy import planner as planner_module
+
+    planner = tiny("blind")
+    monkeypatch.setattr(planner_module, "AUTO_BF16_MIN_PARAMS", 0)
+    monkeypatch.setattr(planner_module, "has_cpu_flag", lambda flag: flag != "amx_bf16")
+    assert planner.set_inference("auto") == "fp32"  # AVX512-BF16 and the rest are not enough
+    monkeypatch.setattr(planner_module, "has_cpu_flag", lambda flag: flag == "amx_bf16")
+    assert planner.set_inference("auto") == "bf16"

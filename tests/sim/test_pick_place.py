@@ -73,3 +73,32 @@ def test_box_pose_and_mass_are_randomised_within_ranges(env):
         assert c.box_mass[0] <= env.episode_meta["box_mass"] <= c.box_mass[1]
         seen.append((x, y, yaw))
     assert len(set(seen)) == 6
+
+
+def test_end_stage_names_where_an_episode_ended(env):
+    """The failure taxonomy: judged from the last info and where the box is."""
+    c = env.task_config
+    floor_top = c.table_height + c.bin_wall_thickness
+    env.reset(seed=4, capture_cloud=False)
+    start = env.privileged()["world_T_box"][:3, 3].copy()
+    *_, info = _run(env, 2)
+    assert env.end_stage(info) == "never_lifted"
+    lifted = {**info, "subgoals": {"pick": 1, "place": None}}
+    assert env.end_stage(lifted) == "missed_bin"  # on the table again
+    _place_box(env, (start[0], start[1], start[2] + 0.1))
+    assert env.end_stage(lifted) == "held_short_of_bin"
+    _place_box(env, (*c.bin_xy, floor_top + c.box_size[2] / 2 + 0.1))
+    assert env.end_stage(lifted) == "held_over_bin"
+    _place_box(env, (0.9, 0.9, 0.3))
+    assert env.end_stage({**lifted, "failure_reason": "box_dropped"}) == "dropped"
+    assert env.end_stage({**lifted, "success": True}) == "placed"
+
+
+def test_without_end_on_success_the_episode_goes_on():
+    """Recording runs past the first successful step (demos then show the release)."""
+    env = sim.make("pick_place", condition="id", max_steps=30, end_on_success=False)
+    env.reset(seed=0, capture_cloud=False)
+    c = env.task_config
+    _place_box(env, (*c.bin_xy, c.table_height + c.bin_wall_thickness + c.box_size[2] / 2 + 0.002))
+    terminated, truncated, info = _run(env, 20)
+    assert not terminated and not truncated and info["success"] and info["step"] == 20

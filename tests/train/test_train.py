@@ -108,3 +108,20 @@ def test_bad_datasets_fail_before_training(dataset, tmp_path):
     with pytest.raises(DatasetError, match="data/action: missing"):
         train(config(bad, tmp_path / "c"), progress=False)
     assert not (tmp_path / "b").exists() and not (tmp_path / "c").exists()
+
+
+def test_snapshots_are_the_ema_policy_at_their_steps(dataset, tmp_path):
+    """A snapshot at the last step equals the final policy; an earlier one differs."""
+    from equivdp3.layout import snapshot_dir
+
+    kw = dict(encoder="pointnet", epochs=2, max_steps=4, snapshot_steps=[2, 4])
+    run = train(config(dataset, tmp_path / "run", **kw), progress=False)
+    last = load_file(str(snapshot_dir(run, 4) / "model.safetensors"))
+    for k, v in weights(run).items():
+        np.testing.assert_array_equal(last[k].numpy(), v.numpy(), err_msg=k)
+    early = DP3Planner.from_pretrained(snapshot_dir(run, 2))
+    meta = json.loads((snapshot_dir(run, 2) / "config.json").read_text())
+    assert meta["step"] == 2 and meta["train_s"] > 0
+    assert not np.allclose(
+        early.state_dict()["unet.head.1.bias"].numpy(), last["unet.head.1.bias"].numpy()
+    )

@@ -23,6 +23,7 @@ from typing import Any
 from equivdp3.analysis.exceptions import MalformedRun, RunsNotFound
 from equivdp3.analysis.labels import EXPERT
 from equivdp3.io import read_jsonl
+from equivdp3.layout import SNAPSHOTS
 from equivdp3.records import EpisodeRecord
 
 log = logging.getLogger(__name__)
@@ -67,6 +68,27 @@ class Evaluation:
 
 
 @dataclass
+class CurvePoint:
+    """One training snapshot of a run (``snapshots/step_<k>/``) under one condition: a point
+    of a learning curve. ``train_s``: training wall seconds up to that step (as logged)."""
+
+    run: RunIdentity
+    step: int
+    train_s: float | None
+    threads: int | None
+    condition: str
+    records: list[EpisodeRecord] = field(default_factory=list)
+
+    @property
+    def trials(self) -> int:
+        return len(self.records)
+
+    @property
+    def successes(self) -> int:
+        return sum(1 for r in self.records if r.success)
+
+
+@dataclass
 class Collection:
     """Everything discovered: pooled evaluations plus the problems met on the way."""
 
@@ -74,6 +96,7 @@ class Collection:
     evaluations: list[Evaluation]
     warnings: list[str]
     files_read: int
+    curves: list[CurvePoint] = field(default_factory=list)
 
 
 def _load_config(path: Path) -> dict[str, Any]:
@@ -189,7 +212,11 @@ def collect_runs(root: str | Path, strict: bool = False) -> Collection:
     root = Path(root).resolve()
     if not root.is_dir():
         raise RunsNotFound(f"runs directory {root} does not exist; pass the folder train wrote")
-    files = sorted(root.glob("**/eval/*/episodes.jsonl"))
+    files = [
+        p
+        for p in sorted(root.glob("**/eval/*/episodes.jsonl"))
+        if SNAPSHOTS not in p.relative_to(root).parts
+    ]
     warnings: list[str] = []
     pooled: dict[tuple, Evaluation] = {}
     seen: dict[tuple, set[tuple[int, int]]] = {}
@@ -242,7 +269,62 @@ def collect_runs(root: str | Path, strict: bool = False) -> Collection:
             f"no usable eval/<condition>/episodes.jsonl under {root}{detail}; run the evaluation first"
         )
     _warn_ambiguous(evaluations, warnings)
-    return Collection(root=root, evaluations=evaluations, warnings=warnings, files_read=len(files))
+    curves = _collect_curves(root, warnings, strict)
+    return Collection(
+        root=root,
+        evaluations=evaluations,
+        warnings=warnings,
+        files_read=len(files),
+        curves=curves,
+    )
+
+
+def curve_cpu_hours(point: CurvePoint) -> float | None:
+    """Training CPU-hours up to a snapshot: logged wall seconds times the run's threads."""
+    if point.train_s is None:
+        return None
+    return point.train_s * (point.threads or 1) / 3600.0
+
+
+def curve_sort_key(point: CurvePoint) -> tuple:
+    r = point.run
+    return (r.task, point.condition, r.encoder, r.n_demo or 0, r.seed or 0, point.step)
+
+
+def _collect_curves(root: Path, warnings: list[str], strict: bool) -> list[CurvePoint]:
+    """Evaluations of training snapshots: ``RUN/snapshots/step_<k>/eval/<cond>/``, with the
+    run's identity from ``RUN/config.json`` and the step from the snapshot's own config."""
+    points = []
+    for path in sorted(root.glob(f"**/{SNAPSHOTS}/step_*/eval/*/episodes.jsonl")):
+        snapshot, run_dir = path.parents[2], path.parents[4]
+        try:
+            identity = _identity(run_dir / "config.json", path, root)
+            if identity is None:
+                raise MalformedRun("a snapshot needs its run's config.json", path)
+            meta = _load_config(snapshot / "config.json")
+            if not isinstance(meta.get("step"), int):
+                raise MalformedRun("snapshot config.json has no integer 'step'", snapshot)
+            records = _read_records(path)
+            if {r.task for r in records} != {identity.task}:
+                raise MalformedRun(f"records are not all for task {identity.task!r}", path)
+        except MalformedRun as err:
+            if strict:
+                raise
+            warnings.append(f"skipped {path.relative_to(root)}: {err}")
+            continue
+        unique = {(r.seed, r.episode): r for r in records}
+        run_cfg = _load_config(run_dir / "config.json").get("train", {})
+        points.append(
+            CurvePoint(
+                run=identity,
+                step=meta["step"],
+                train_s=meta.get("train_s"),
+                threads=run_cfg.get("num_threads"),
+                condition=records[0].condition if records else path.parent.name,
+                records=list(unique.values()),
+            )
+        )
+    return points
 
 
 def _warn_ambiguous(evaluations: list[Evaluation], warnings: list[str]) -> None:

@@ -14,6 +14,7 @@ from matplotlib.figure import Figure
 from equivdp3.analysis.aggregates import Drop
 from equivdp3.analysis.behaviour import Latency
 from equivdp3.analysis.cells import CellKey, Cells
+from equivdp3.analysis.collect import CurvePoint, curve_cpu_hours
 from equivdp3.analysis.labels import (
     EXPERT,
     LATENCY_BUDGET_MS,
@@ -27,6 +28,7 @@ from equivdp3.analysis.labels import (
     task_label,
     task_title,
 )
+from equivdp3.analysis.stats import wilson_interval
 
 COLORS: dict[str, str] = {
     "equivdp3": "#1b9e9e",  # teal, as in the paper
@@ -225,3 +227,55 @@ def latency_bars(latency: dict[str, Latency], out_dir: Path) -> list[Path]:
     ax.set_title("Planner latency, single-environment runs", fontsize=9)
     ax.legend(fontsize=8)
     return _save(fig, out_dir, "latency")
+
+
+def learning_curves(points: list[CurvePoint], out_dir: Path) -> list[Path]:
+    """Success vs gradient steps (top row) and vs training CPU-hours (bottom row), one
+    column per (task, condition), a line per (encoder, budget), 95 % Wilson bars."""
+    if not points:
+        return []
+    panels = sorted({(p.run.task, p.condition) for p in points}, key=str)
+    fig = Figure(figsize=(4.2 * len(panels), 6.4))
+    axes = fig.subplots(2, len(panels), squeeze=False, sharey=True)
+    lines = sorted({(p.run.encoder, p.run.n_demo) for p in points}, key=str)
+    for c, (task, cond) in enumerate(panels):
+        for i, (enc, n) in enumerate(lines):
+            pts = sorted(
+                (
+                    p
+                    for p in points
+                    if (p.run.task, p.condition, p.run.encoder, p.run.n_demo)
+                    == (task, cond, enc, n)
+                ),
+                key=lambda p: p.step,
+            )
+            if not pts:
+                continue
+            pct = [100 * p.successes / p.trials for p in pts]
+            ci = [wilson_interval(p.successes, p.trials) for p in pts]
+            err = [
+                [y - 100 * lo for y, (lo, _) in zip(pct, ci, strict=True)],
+                [100 * hi - y for y, (_, hi) in zip(pct, ci, strict=True)],
+            ]
+            style = dict(
+                marker="o",
+                capsize=3,
+                color=_color(enc, i),
+                linestyle="--" if enc == "blind" else "-",
+                label=f"{encoder_label(enc)}, n={n}",
+            )
+            axes[0][c].errorbar([p.step for p in pts], pct, yerr=err, **style)
+            hours = [curve_cpu_hours(p) for p in pts]
+            if all(h is not None for h in hours):
+                axes[1][c].errorbar(hours, pct, yerr=err, **style)
+        axes[0][c].set_title(f"{task_title(task)}, {condition_label(cond)}", fontsize=9)
+        axes[0][c].set_xlabel("gradient steps")
+        axes[1][c].set_xlabel("training CPU-hours")
+        for ax in (axes[0][c], axes[1][c]):
+            ax.set_ylim(-3, 103)
+            ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("success (%)")
+    axes[1][0].set_ylabel("success (%)")
+    _legend_below(fig, [ax for row in axes for ax in row], -0.02)
+    fig.subplots_adjust(bottom=0.14, hspace=0.35)
+    return _save(fig, out_dir, "learning_curves")

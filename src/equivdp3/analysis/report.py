@@ -13,7 +13,7 @@ from pathlib import Path
 from equivdp3.analysis import paper
 from equivdp3.analysis.aggregates import mean_drop_per_encoder
 from equivdp3.analysis.cells import CellKey
-from equivdp3.analysis.collect import collect_runs
+from equivdp3.analysis.collect import collect_runs, curve_cpu_hours, curve_sort_key
 from equivdp3.analysis.compare import (
     NOT_MEASURED,
     REPRODUCED,
@@ -36,6 +36,7 @@ from equivdp3.analysis.labels import (
     task_title,
 )
 from equivdp3.analysis.results import Results, compute_results
+from equivdp3.analysis.stats import wilson_interval
 from equivdp3.analysis.tables import (
     cell_text,
     fmt,
@@ -46,6 +47,7 @@ from equivdp3.analysis.tables import (
     markdown_table,
 )
 from equivdp3.io import atomic_write_json, atomic_write_text
+from equivdp3.records import END_STAGES
 
 
 def _cell_name(k: CellKey) -> str:
@@ -576,6 +578,7 @@ def build_report(
     out = Path(out)
     res = compute_results(collect_runs(runs, strict=strict), match_tolerance)
     fig_paths: list[Path] = []
+    curve_figs: list[Path] = []
     if figures:
         from equivdp3.analysis import figures as fig
 
@@ -586,6 +589,7 @@ def build_report(
         fig_paths += fig.drop_bars(res.camera_drops, fig_dir)
         if res.latency:
             fig_paths += fig.latency_bars(res.latency, fig_dir)
+        curve_figs = fig.learning_curves(res.collection.curves, fig_dir)
     lines = [
         *_section_overview(res),
         *_section_main(res, out / "tables"),
@@ -593,6 +597,8 @@ def build_report(
         *_section_drops(res),
         *_section_blind(res),
         *_section_subgoals(res),
+        *_section_failures(res),
+        *_section_curves(res, curve_figs, out),
         *_section_latency(res),
         *_section_lengths(res),
         *_section_experts(res),
@@ -604,3 +610,83 @@ def build_report(
     report = out / "report.md"
     atomic_write_text(report, "\n".join(lines).rstrip() + "\n")
     return report
+
+
+def _section_failures(res: Results) -> list[str]:
+    """Failure taxonomy: where each failed episode ended (``records.END_STAGES``)."""
+    failed = [s for s in END_STAGES if s != "placed"]
+    rows = []
+    for key in sorted(res.cells, key=str):
+        cell = res.cells[key]
+        stages = [r.end_stage for r in cell.records if not r.success]
+        if not stages:
+            continue
+        counts = [stages.count(s) for s in failed]
+        unknown = len(stages) - sum(counts)
+        name = encoder_label(key.encoder) + ("" if key.n_demo is None else f" n={key.n_demo}")
+        rows.append(
+            [f"{task_label(key.task)} {condition_label(key.condition)}", name, str(cell.trials)]
+            + [str(c) if c else "" for c in counts]
+            + [str(unknown) if unknown else ""]
+        )
+    lines = [
+        "## Failure taxonomy",
+        "",
+        "Failed episodes by the stage they ended in: never lifted the box; dropped it outside "
+        "the bin; still holding it short of the bin; put it down outside the bin; holding it "
+        "in or over the bin without setting it down; fell. *unrecorded*: logs from before "
+        "the stage was recorded.",
+        "",
+    ]
+    if not rows:
+        return lines + ["No failed episodes.", ""]
+    headers = ["setting", "policy", "episodes", *(s.replace("_", " ") for s in failed)]
+    return lines + [markdown_table([*headers, "unrecorded"], rows)]
+
+
+def _section_curves(res: Results, figures: list[Path], out: Path) -> list[str]:
+    """Learning curves: success of training snapshots vs gradient steps and CPU hours."""
+    points = res.collection.curves
+    if not points:
+        return []
+    lines = [
+        "## Learning curves",
+        "",
+        "Success of the EMA policy saved at each snapshot step (`train --set "
+        "snapshot_steps=[...]`), with 95 % Wilson intervals. Training hours are the run's "
+        "logged wall time up to the snapshot times its torch threads (CPU-hours on a "
+        "machine the run had to itself).",
+        "",
+    ]
+    rows = []
+    for p in sorted(points, key=curve_sort_key):
+        lo, hi = wilson_interval(p.successes, p.trials)
+        rows.append(
+            [
+                task_label(p.run.task),
+                condition_label(p.condition),
+                encoder_label(p.run.encoder),
+                str(p.run.n_demo),
+                str(p.run.seed),
+                str(p.step),
+                fmt(curve_cpu_hours(p), 2),
+                f"{p.successes}/{p.trials}",
+                f"{100 * p.successes / p.trials:.0f} [{100 * lo:.0f}, {100 * hi:.0f}]",
+            ]
+        )
+    headers = [
+        "task",
+        "condition",
+        "encoder",
+        "n",
+        "seed",
+        "step",
+        "CPU-h",
+        "successes",
+        "% [95% CI]",
+    ]
+    lines += [markdown_table(headers, rows)]
+    for path in figures:
+        if path.suffix == ".png":
+            lines += [f"![{path.stem}]({path.relative_to(out).as_posix()})", ""]
+    return lines

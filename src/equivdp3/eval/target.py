@@ -2,7 +2,10 @@
 
 A run directory (from ``equivdp3 train``) holds ``policy/`` (config.json + model.safetensors)
 and a ``config.json`` naming its task; its evaluations default to ``<run>/eval/<condition>/``.
-A bare policy directory needs ``--task`` and ``--out`` unless it is a run's ``policy/``.
+A bare policy directory needs ``--task`` and ``--out`` unless it is a run's ``policy/``
+or one of its training snapshots (``<run>/snapshots/step_<k>/``, evaluated into
+``<run>/snapshots/step_<k>/eval/<condition>/``: learning-curve points, which the report keeps
+apart from the run's final policy).
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from pathlib import Path
 from equivdp3.eval.config import EvalConfig
 from equivdp3.eval.exceptions import EvalConfigError, PolicyNotFound
 from equivdp3.eval.identity import expert_policy_id, policy_fingerprint, policy_id
+from equivdp3.layout import is_snapshot
 
 
 @dataclass(frozen=True)
@@ -48,6 +52,8 @@ def resolve(cfg: EvalConfig) -> Target:
         policy_dir = given
         parent = given.parent
         run_dir = parent if given.name == "policy" and (parent / "config.json").is_file() else None
+        if is_snapshot(given) and (parent.parent / "config.json").is_file():
+            run_dir = parent.parent  # a training snapshot: evaluated into its own eval/
     else:
         raise PolicyNotFound(
             f"--policy {cfg.policy!r}: expected `expert`, a run directory holding "
@@ -70,7 +76,8 @@ def resolve(cfg: EvalConfig) -> Target:
     if cfg.out:
         out = Path(cfg.out)
     elif run_dir is not None:
-        out = run_dir / "eval" / cfg.condition
+        base = policy_dir if is_snapshot(policy_dir) else run_dir
+        out = base / "eval" / cfg.condition
     else:
         raise EvalConfigError(f"{policy_dir} is not inside a run directory; pass --out")
     return Target(kind="planner", task=task, out=out, policy_dir=policy_dir, run_dir=run_dir)

@@ -118,6 +118,7 @@ class EpisodeWorker:
             clipped=int(result.clipped),
             num_envs=1,
             runner=result.runner,
+            end_stage=result.end_stage,
         )
 
     def close(self) -> None:

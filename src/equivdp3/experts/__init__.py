@@ -12,6 +12,9 @@ EXPERTS: dict[str, str] = {
 }
 
 
+SETTLE_STEPS = 30  # after the plan, steps a recorded episode waits for the box to come to rest
+
+
 def make(task: str, env, **options):
     """The scripted expert for ``task`` driving ``env`` (options go to its constructor)."""
     from equivdp3.experts.exceptions import UnknownExpert
@@ -33,11 +36,13 @@ def record(
     keep_failures: bool = False,
 ):
     """Record ``episodes`` successful expert episodes, trying seeds ``seed, seed + 1, ...`` up
-    to ``max_attempts``, into a DP3-layout store (``sim.record``; reopening resumes)."""
+    to ``max_attempts``, into a DP3-layout store (``sim.record``; reopening resumes). Each
+    runs the expert's whole plan (release and retreat), not only up to the first successful
+    step, and is kept when the box rests in the bin at its end."""
     from equivdp3 import sim
     from equivdp3.sim.record import record_episodes
 
-    env = sim.make(task, condition=condition)
+    env = sim.make(task, condition=condition, end_on_success=False)
     return record_episodes(
         out,
         env,
@@ -46,4 +51,5 @@ def record(
         episodes,
         generator=f"expert:{task}",
         keep_failures=keep_failures,
+        settle_steps=SETTLE_STEPS,
     )

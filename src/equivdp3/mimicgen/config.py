@@ -20,7 +20,9 @@ class EpisodeConfig:
     ``interpolation_steps``: control steps from the last target into each new segment's first
     target. ``nn_k``: the source is drawn uniformly among the k nearest by object pose
     (1 = the nearest). ``tail_steps``: steps holding the last command after the final subtask,
-    waiting for the success check. ``nav_speed_scale`` scales the navigator's speed limits.
+    waiting for the success check. ``whole_task``: run every attempt through the sources'
+    whole plan (release and retreat included) and judge it at the end, instead of ending at
+    the first step the success check passes (which cut every demo off before the release).
     """
 
     noise: float = 0.003
@@ -29,6 +31,7 @@ class EpisodeConfig:
     rot_weight: float = 1.0  # metres per radian in the nearest-source metric
     tail_steps: int = 60
     noise_during_interpolation: bool = False
+    whole_task: bool = True
 
     def __post_init__(self) -> None:
         if self.noise < 0:

@@ -9,7 +9,9 @@ Per subtask (annotation.py), at its first step:
    each step commanding ``inv(world_T_pelvis_now) @ world_T_wrist_new[t]`` with the source's
    hands, torso and base entries, plus Gaussian noise on the wrist entries;
    navigate subtask: walk to the re-targeted stance (navigation.py);
-4. after the last subtask hold the last command for ``tail_steps`` waiting for success.
+4. after the last subtask hold the last command until the success check passes, for at
+   most ``tail_steps`` (with ``whole_task`` the env does not end at success, so the episode
+   holds the whole source plan, release and retreat included).
 
 The attempt runs without clouds (they are most of a step's cost, and only successes are
 kept); a success is then replayed from the same scene seed with its exact commands, capturing
@@ -145,7 +147,7 @@ class AttemptRunner:
                 self._run_navigation(ex, spec, src, world_T_obj_new, rng)
             subtasks.append({"name": spec.name, "source": src.name, "start": start, "stop": ex.t})
         for _ in range(self.config.tail_steps):
-            if ex.done:
+            if ex.done or ex.info.get("success"):
                 break
             ex.step(self._noisy(self._last_command, rng, apply=True))
         success = bool(ex.info.get("success", False))

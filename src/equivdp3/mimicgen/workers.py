@@ -47,7 +47,8 @@ class RunnerSpec:
     def build(self) -> AttemptRunner:
         from equivdp3.sim import make
 
-        env = make(self.task, self.condition, **self.env_options)
+        options = {"end_on_success": not self.episode.whole_task, **self.env_options}
+        env = make(self.task, self.condition, **options)
         return AttemptRunner(env, self.sources, self.specs, self.episode, seed=self.seed)
 
 

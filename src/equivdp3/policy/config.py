@@ -47,6 +47,11 @@ class PlannerConfig:
     prediction_type: str = "sample"
     # point-cloud normalisation: none, or one isotropic scale fitted on the training split
     cloud_normalisation: str = "none"
+    # proprioception normaliser (normalizer.py): every dimension's span counts as at least
+    # state_min_span (metres / quaternion components / radians), and normalised states are
+    # clamped to +-state_clip. DP3 has neither (see docs/learning.md: they decide success)
+    state_min_span: float = 0.02
+    state_clip: float | None = 2.0
 
     def __post_init__(self) -> None:
         self.down_dims = tuple(int(d) for d in self.down_dims)
@@ -93,6 +98,10 @@ class PlannerConfig:
             )
         if self.conv_impl not in ("torch", "gemm"):
             raise PolicyConfigError(f"conv_impl must be 'torch' or 'gemm', got {self.conv_impl!r}")
+        if self.state_min_span < 0:
+            raise PolicyConfigError(f"state_min_span must be >= 0, got {self.state_min_span}")
+        if self.state_clip is not None and self.state_clip <= 0:
+            raise PolicyConfigError(f"state_clip must be > 0 or None, got {self.state_clip}")
         if self.cloud_normalisation not in CLOUD_NORMALISATIONS:
             raise PolicyConfigError(
                 f"cloud_normalisation must be one of {CLOUD_NORMALISATIONS}, got "

@@ -31,6 +31,7 @@ from torch.nn import functional as F
 
 from equivdp3 import encoders
 from equivdp3.io import atomic_write, atomic_write_json
+from equivdp3.machine import has_cpu_flag
 from equivdp3.policy.config import PlannerConfig
 from equivdp3.policy.exceptions import CheckpointMismatch, InvalidObservation, PolicyConfigError
 from equivdp3.policy.fast import inference_copy
@@ -61,12 +62,14 @@ def build_encoder(config: PlannerConfig) -> encoders.PointCloudEncoder:
 
 
 def bf16_matrix_units(device: torch.device) -> bool:
-    """True where bf16 matmuls are native: CUDA with bf16, or a CPU with AMX/AVX512-BF16."""
+    """True where bf16 matmuls are native: CUDA with bf16, or a CPU with AMX bf16 tiles
+    (read from the CPU's own flags). AVX512-BF16 alone is not enough, and neither is
+    ``mkldnn._is_mkldnn_bf16_supported`` (true on any AVX-512 CPU): on an AVX-512F-only
+    Xeon the bf16 copy was emulated and planned 22-25 % slower than fp32."""
     if device.type == "cuda":
         return torch.cuda.is_bf16_supported()
     if device.type == "cpu":
-        amx = getattr(torch._C._cpu, "_is_amx_tile_supported", None)
-        return bool(amx()) if amx is not None else torch.ops.mkldnn._is_mkldnn_bf16_supported()
+        return has_cpu_flag("amx_bf16")
     return False
 
 
@@ -100,7 +103,9 @@ class DP3Planner(nn.Module):
             config.conv_impl,
         )
         self.action_normalizer = MinMaxNormalizer(config.action_dim)
-        self.state_normalizer = MinMaxNormalizer(config.state_dim)
+        self.state_normalizer = MinMaxNormalizer(
+            config.state_dim, min_span=config.state_min_span, clip=config.state_clip
+        )
         self.cloud_scale = IsotropicScale()
         self.device = torch.device(device)
         self.to(self.device)

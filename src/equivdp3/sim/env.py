@@ -57,6 +57,11 @@ class EnvConfig:
 
     max_steps: int = 600
     fixed_base: bool = True
+    # Arena ends an episode at its first successful step (evaluation). Demonstrations are
+    # recorded with False, so they go on through the release and the retreat: ended at
+    # success, every demo stopped with the box still squeezed on the bin floor, and planners
+    # trained on them never saw a release (they hovered until the timeout)
+    end_on_success: bool = True
     contact: ContactConfig = field(default_factory=ContactConfig)
     ik: ArmIKConfig = field(default_factory=ArmIKConfig)
     conditions: ConditionConfig = field(default_factory=ConditionConfig)
@@ -262,7 +267,8 @@ class G1Env:
         for name in status.reached:
             if self._subgoals.get(name, 0) is None:
                 self._subgoals[name] = self._step
-        terminated = status.success or status.failure_reason is not None
+        ended = status.success and self.config.end_on_success
+        terminated = ended or status.failure_reason is not None
         truncated = False
         if not terminated and self._step >= self.max_steps:
             truncated = True

@@ -77,12 +77,16 @@ def rollout(
     cloud_every: int = 1,
     max_steps: int | None = None,
     record_extras: bool = True,
+    settle_steps: int | None = None,
 ) -> Rollout:
     """Run ``policy`` (policy contract) for one seeded episode.
 
     ``cloud_every`` = 1 captures a cloud at every step (recording); 8 captures one per planner
     call (the planner's rate), which is what a real-time-factor measurement should include.
     ``record_extras`` = False skips the privileged per-step extras (rate measurements).
+    ``settle_steps``: for an env that does not end at success (``end_on_success=False``,
+    recording), stop once the policy is ``done`` and the success check passes, or
+    ``settle_steps`` steps after it is done; its outcome is the status at that step.
     """
     if cloud_every < 1:
         raise ValueError(f"cloud_every must be >= 1, got {cloud_every}")
@@ -97,6 +101,7 @@ def rollout(
     subtask_of = {name: i for i, name in enumerate(SUBTASKS)}
     steps = 0
     n_clouds = 1
+    since_done = 0
     while steps < limit:
         priv = env.privileged() if record_extras else None
         action = np.asarray(policy.select_action(obs), dtype=np.float64)
@@ -117,6 +122,10 @@ def rollout(
             n_clouds += 1
         if terminated or truncated:
             break
+        if settle_steps is not None and getattr(policy, "done", False):
+            if info["success"] or since_done >= settle_steps:
+                break
+            since_done += 1
         clouds.append(obs["point_cloud"])
     point_cloud = None
     if cloud_every == 1:
@@ -180,6 +189,7 @@ def record_episodes(
     generator: str,
     keep_failures: bool = False,
     progress: Callable[[Rollout], None] | None = None,
+    settle_steps: int | None = None,
 ) -> RecordSummary:
     """Record up to ``n_episodes`` successful episodes (all, with ``keep_failures``) from the
     given seeds into a DP3-layout store; reopening a store resumes (seeds already in it are
@@ -224,7 +234,7 @@ def record_episodes(
         if seed in done_seeds:
             continue
         policy = make_policy(env)
-        result = rollout(env, policy, seed, cloud_every=1)
+        result = rollout(env, policy, seed, cloud_every=1, settle_steps=settle_steps)
         attempts += 1
         if progress is not None:
             progress(result)

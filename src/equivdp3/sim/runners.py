@@ -57,6 +57,7 @@ class EpisodeResult:
     warnings: list[str] = field(default_factory=list)
     frames: list[Any] | None = None
     overruns: int = 0  # threaded: control periods that ran past their deadline (CPU too slow)
+    end_stage: str | None = None  # the task's ``end_stage`` (failure taxonomy), where it has one
 
 
 @dataclass(frozen=True)
@@ -196,6 +197,7 @@ class _Episode:
             warnings=list(self.warnings),
             frames=self.frames,
             overruns=overruns,
+            end_stage=self.env.end_stage(self.info) if hasattr(self.env, "end_stage") else None,
         )
 
 

@@ -109,6 +109,10 @@ class Grid:
     experts: bool = True
     device: str = "cpu"
     train: dict[str, Any] = field(default_factory=dict)
+    # learning curves: gradient steps whose EMA snapshot (train's snapshot_steps) is also
+    # evaluated, under curve_conditions (default: every condition), as the final policy is
+    curve_steps: list[int] = field(default_factory=list)
+    curve_conditions: list[str] | None = None
 
     def __post_init__(self) -> None:
         if not self.tasks:
@@ -146,7 +150,15 @@ class Grid:
             )
         if not isinstance(self.train, dict):
             raise GridError(f"grid 'train' must be a mapping of overrides, got {self.train!r}")
-        for name in ("encoders", "budgets", "seeds", "conditions"):
+        if any(not _posint(k) for k in self.curve_steps):
+            raise GridError(f"grid 'curve_steps' must be positive ints, got {self.curve_steps!r}")
+        if "snapshot_steps" in self.train:
+            raise GridError(
+                "set learning-curve steps with grid 'curve_steps', not train.snapshot_steps"
+            )
+        if self.curve_conditions is not None:
+            _subset("curve_conditions", self.curve_conditions, CONDITIONS)
+        for name in ("encoders", "budgets", "seeds", "conditions", "curve_steps"):
             values = getattr(self, name)
             if len(set(values)) != len(values):
                 raise GridError(f"grid {name!r} has duplicates: {values}")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from equivdp3.layout import snapshot_dir
 from equivdp3.sweep.exceptions import DatasetMissing, GridError
 from equivdp3.sweep.grid import Grid
 from equivdp3.sweep.jobs import (
@@ -46,10 +47,15 @@ def plan(
                         dataset=dataset,
                         preset=grid.preset,
                         device=grid.device,
-                        overrides=dict(grid.train),
+                        overrides=_train_overrides(grid),
                     )
                     label = f"{task}/{encoder}/n{n_demo}/seed{seed}"
                     evals = _eval_jobs(grid, str(run_dir), task, run_dir, label)
+                    for step in grid.curve_steps:
+                        snap = snapshot_dir(run_dir, step)
+                        evals += _eval_jobs(
+                            grid, str(snap), task, snap, label, grid.curve_conditions
+                        )
                     chains.append(Chain(label, (train, *evals), num_cpus, num_gpus))
         if grid.experts:
             label = f"{task}/expert"
@@ -58,8 +64,23 @@ def plan(
     return chains
 
 
-def _eval_jobs(grid: Grid, policy: str, task: str, run_dir: Path, label: str) -> tuple:
-    """One evaluation of ``policy`` per grid condition, into ``run_dir/eval/<condition>``."""
+def _train_overrides(grid: Grid) -> dict:
+    overrides = dict(grid.train)
+    if grid.curve_steps:
+        overrides["snapshot_steps"] = list(grid.curve_steps)
+    return overrides
+
+
+def _eval_jobs(
+    grid: Grid,
+    policy: str,
+    task: str,
+    run_dir: Path,
+    label: str,
+    conditions: list[str] | None = None,
+) -> tuple:
+    """One evaluation of ``policy`` per condition (default: the grid's), into
+    ``run_dir/eval/<condition>``."""
     return tuple(
         EvalJob(
             policy=policy,
@@ -74,7 +95,7 @@ def _eval_jobs(grid: Grid, policy: str, task: str, run_dir: Path, label: str) ->
             max_steps=grid.eval_max_steps,
             label=label,
         )
-        for c in grid.conditions
+        for c in (grid.conditions if conditions is None else conditions)
     )
 
 

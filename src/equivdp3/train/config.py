@@ -39,6 +39,9 @@ class TrainConfig:
     checkpoint_every: int = 10  # epochs
     max_steps: int | None = None  # optional cap on gradient steps (schedule follows it)
     max_val_windows: int = 512  # validation windows evaluated per epoch (fixed subset)
+    # gradient steps at which the EMA policy is also saved to snapshots/step_<k>/ (learning
+    # curves: evaluate each like a finished policy)
+    snapshot_steps: tuple[int, ...] = ()
     device: str = "auto"
     deterministic: bool = False  # torch.use_deterministic_algorithms during the run
     num_threads: int | None = None  # torch CPU threads during the run (None: unchanged)
@@ -48,6 +51,7 @@ class TrainConfig:
         if isinstance(self.policy, dict):
             self.policy = PlannerConfig.from_dict(self.policy)
         self.betas = tuple(float(b) for b in self.betas)
+        self.snapshot_steps = tuple(sorted({int(k) for k in self.snapshot_steps}))
         checks = {
             "epochs": self.epochs >= 1,
             "batch_size": self.batch_size >= 1,
@@ -62,6 +66,7 @@ class TrainConfig:
             "n_demo": self.n_demo is None or self.n_demo >= 1,
             "max_steps": self.max_steps is None or self.max_steps >= 1,
             "num_threads": self.num_threads is None or self.num_threads >= 1,
+            "snapshot_steps": all(k >= 1 for k in self.snapshot_steps),
         }
         for name, ok in checks.items():
             if not ok:
@@ -73,6 +78,7 @@ class TrainConfig:
         out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         out["policy"] = self.policy.to_dict()
         out["betas"] = list(self.betas)
+        out["snapshot_steps"] = list(self.snapshot_steps)
         return out
 
     @classmethod

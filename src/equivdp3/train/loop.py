@@ -25,6 +25,7 @@ import torch
 
 from equivdp3.data import DatasetError, WindowDataset, make_split, validate
 from equivdp3.io import append_jsonl, atomic_write_json, atomic_write_text, read_jsonl
+from equivdp3.layout import SNAPSHOTS, snapshot_dir
 from equivdp3.policy import DP3Planner
 from equivdp3.train.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from equivdp3.train.config import TrainConfig
@@ -38,7 +39,10 @@ TRAIN_ARTEFACTS = (
     "loss_curve.png",
     "checkpoints",
     "policy",
+    SNAPSHOTS,
 )
+
+
 RESUME_IGNORES = ("device", "num_threads")
 
 
@@ -247,6 +251,15 @@ def train(
     atomic_write_text(log_path, "".join(json.dumps(r, sort_keys=True) + "\n" for r in log))
 
     title = f"{ds.task} / {cfg.encoder} / n={split.n_demo} / seed {cfg.seed}"
+    snapshots = set(cfg.snapshot_steps)
+    train_s = sum(r.get("time_s", 0.0) for r in log)
+
+    def save_ema_policy(directory: Path, **extra) -> None:
+        ema.store(model.parameters())
+        ema.copy_to(model.parameters())
+        model.save_pretrained(directory, extra={"task": ds.task, "step": step, **extra})
+        ema.restore(model.parameters())
+
     model.train()
     epochs_run = 0
     with _torch_settings(cfg.deterministic, cfg.num_threads):
@@ -270,10 +283,14 @@ def train(
                 samples += len(ids)
                 losses.append(loss.detach().item())
                 bar.set_postfix(loss=f"{losses[-1]:.4f}")
+                if step in snapshots:
+                    elapsed = train_s + time.perf_counter() - t0
+                    save_ema_policy(snapshot_dir(out, step), epoch=epoch + 1, train_s=elapsed)
                 if step >= total_steps:
                     break
             bar.close()
             train_time = time.perf_counter() - t0
+            train_s += train_time
             ema.store(model.parameters())
             ema.copy_to(model.parameters())
             val_loss = _validation_loss(model, val_data, val_ids, cfg.batch_size, cfg.seed, device)
@@ -294,10 +311,7 @@ def train(
             done = epoch + 1 == cfg.epochs or step >= total_steps
             stopping = stop_after_epochs is not None and epochs_run >= stop_after_epochs
             if done:
-                ema.store(model.parameters())
-                ema.copy_to(model.parameters())
-                model.save_pretrained(out / "policy", extra={"task": ds.task, "epoch": epoch + 1})
-                ema.restore(model.parameters())
+                save_ema_policy(out / "policy", epoch=epoch + 1, train_s=train_s)
             if done or stopping or (epoch + 1) % cfg.checkpoint_every == 0:
                 save_checkpoint(
                     ckpt_dir,

@@ -20,6 +20,7 @@ from equivdp3.sim.env import EnvConfig, G1Env
 from equivdp3.sim.exceptions import InvalidConfig
 
 RANGES = ("box_mass", "box_x", "box_y", "box_yaw", "box_yaw_ood")
+HELD_CLEARANCE = 0.02  # box centre this far above its start height: off its support
 
 
 def check_box_ranges(config) -> None:
@@ -94,6 +95,25 @@ class BoxInBinEnv(G1Env):
             self._mj.mj_contactForce(self.model, d, int(i), self._force)
             total += abs(self._force[0])
         return total
+
+    LIFT_SUBGOAL = "pick"  # the subgoal that says the box was lifted (Task 1: sg2)
+
+    def end_stage(self, info: dict) -> str:
+        """Where an episode ended, one of ``records.END_STAGES``, from its last ``info`` and
+        the box's pose now: what a failure taxonomy counts."""
+        if info.get("success"):
+            return "placed"
+        if info.get("failure_reason") == "fell":
+            return "fell"
+        if info.get("subgoals", {}).get(self.LIFT_SUBGOAL) is None:
+            return "never_lifted"
+        if self.box_in_bin_footprint():
+            return "held_over_bin"
+        if info.get("failure_reason") == "box_dropped":
+            return "dropped"
+        if self.data.xpos[self._box, 2] > self._box_start_z + HELD_CLEARANCE:
+            return "held_short_of_bin"
+        return "missed_bin"
 
     def box_in_bin_footprint(self) -> bool:
         c = self.task_config

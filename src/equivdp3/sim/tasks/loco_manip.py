@@ -95,6 +95,7 @@ class LocoManipEnv(BoxInBinEnv):
 
     task = "loco_manip"
     SUBGOALS = ("sg1", "sg2", "sg3", "sg4")
+    LIFT_SUBGOAL = "sg2"
 
     def __init__(self, config: LocoManipConfig | None = None, condition: str = "id") -> None:
         from equivdp3.robot.locomotion import LocomotionConfig, LocomotionController

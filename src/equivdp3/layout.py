@@ -1,0 +1,17 @@
+"""Names inside a run directory that several layers share (train writes them, eval, sweep
+and analysis find them): see docs/architecture.md, "Run directories"."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+SNAPSHOTS = "snapshots"  # <run>/snapshots/step_<k>/: EMA policies saved during training
+
+
+def snapshot_dir(run: str | Path, step: int) -> Path:
+    """Where training saves the EMA policy of gradient step ``step`` (``snapshot_steps``)."""
+    return Path(run) / SNAPSHOTS / f"step_{step:07d}"
+
+
+def is_snapshot(policy_dir: str | Path) -> bool:
+    return Path(policy_dir).parent.name == SNAPSHOTS

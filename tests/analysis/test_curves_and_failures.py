@@ -1,0 +1,43 @@
+"""Learning curves from training snapshots and the failure taxonomy, in the report."""
+
+from __future__ import annotations
+
+import json
+
+from equivdp3.analysis.collect import collect_runs
+from equivdp3.analysis.report import build_report
+
+
+def test_snapshot_evaluations_are_curve_points_not_cells(tree, tmp_path):
+    tree.add_eval("pick_place", "equivdp3", 10, 42, "id", 18, 20)  # the final policy
+    tree.add_eval("pick_place", "equivdp3", 10, 42, "id", 3, 20, snapshot=(500, 1800.0))
+    tree.add_eval("pick_place", "equivdp3", 10, 42, "id", 11, 20, snapshot=(1500, 5400.0))
+    col = collect_runs(tree.root)
+    assert [ev.successes for ev in col.evaluations] == [18]  # snapshots stay out of cells
+    points = sorted(col.curves, key=lambda p: p.step)
+    assert [(p.step, p.successes, p.trials, p.train_s) for p in points] == [
+        (500, 3, 20, 1800.0),
+        (1500, 11, 20, 5400.0),
+    ]
+    assert points[0].run.encoder == "equivdp3" and points[0].run.n_demo == 10
+    report = build_report(tree.root, tmp_path / "report")
+    text = report.read_text()
+    assert "## Learning curves" in text
+    assert "| 500 | 0.50 | 3/20 | 15 [5, 36] |" in text  # Wilson 95 % of 3/20
+    assert (tmp_path / "report" / "figures" / "learning_curves.png").read_bytes()[:4] == b"\x89PNG"
+    summary = json.loads((tmp_path / "report" / "summary.json").read_text())
+    assert summary  # the report still builds its summary with curves present
+
+
+def test_failure_taxonomy_counts_end_stages(tree, tmp_path):
+    tree.add_eval("pick_place", "pointnet", 10, 42, "id", 2, 5, failure_stage="held_over_bin")
+    tree.add_eval("pick_place", "blind", 10, 42, "id", 4, 6, failure_stage="never_lifted")
+    text = build_report(tree.root, tmp_path / "r", figures=False).read_text()
+    section = text.split("## Failure taxonomy")[1].split("\n## ")[0]
+    rows = [line for line in section.splitlines() if line.startswith("| Task 2")]
+    assert len(rows) == 2
+    pointnet = next(r for r in rows if "PointNet" in r).split("|")
+    blind = next(r for r in rows if "Blind" in r).split("|")
+    # columns: setting, policy, episodes, never lifted, dropped, held short, missed, held over, fell
+    assert pointnet[3].strip() == "5" and pointnet[8].strip() == "3"
+    assert blind[4].strip() == "2" and blind[8].strip() == ""
