@@ -15,5 +15,5 @@ export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"  # one torch thread per process: 
 echo "[quickstart] invariance check (the paper's Table I)"
 "$eq" check-invariance --trials 20
 echo "[quickstart] pipeline: generate -> train -> eval (grid 'quickstart', output in $out)"
-"$eq" sweep --grid quickstart --launcher local --out "$out" --data-root "$out"
+"$eq" sweep --grid quickstart --launcher local --jobs 2 --out "$out" --data-root "$out"
 "$eq" report --runs "$out" --out "$out/report"

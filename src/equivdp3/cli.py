@@ -94,6 +94,10 @@ def eval_cmd(
         int | None, typer.Option(help="Cap episodes below the task limit (smoke runs).")
     ] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    allow_mixed_precision: Annotated[
+        bool,
+        typer.Option(help="Resume a log written with another precision or device anyway."),
+    ] = False,
 ) -> None:
     """Evaluate a policy on seeded episodes (resumable): episodes.jsonl + eval_info.json."""
     from equivdp3.eval import EvalConfig, evaluate
@@ -112,6 +116,7 @@ def eval_cmd(
         precision=precision,
         max_steps=max_steps,
         progress=progress,
+        allow_mixed_precision=allow_mixed_precision,
     )
     agg = evaluate(cfg)["aggregated"]
     lo, hi = agg["success_ci95"]

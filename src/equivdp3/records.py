@@ -22,7 +22,8 @@ class EpisodeRecord:
     """One evaluated episode. ``subgoals`` maps a subgoal name to the control step at which it
     was first reached, or None if never reached (Task 1: sg1..sg4; Task 2: pick, place).
     ``end_stage``: where the episode ended (one of ``END_STAGES``); None in logs written
-    before it was recorded."""
+    before it was recorded. ``precision`` / ``device``: the planner's inference path and
+    torch device (None for scripted experts and older logs)."""
 
     episode: int
     seed: int
@@ -39,6 +40,8 @@ class EpisodeRecord:
     num_envs: int = 1
     runner: str = "sync"
     end_stage: str | None = None
+    precision: str | None = None
+    device: str | None = None
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)

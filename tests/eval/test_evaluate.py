@@ -112,3 +112,16 @@ def test_kill_resume_matches_uninterrupted_and_foreign_logs_are_refused(policies
         with pytest.raises(RecordMismatch):
             evaluate(cfg)
     assert read_jsonl(log) == resumed
+
+
+def test_resume_refuses_to_mix_precisions(policies, tmp_path):
+    """Episodes planned on the bf16 path and on fp32 are not pooled silently."""
+    policy, _ = policies
+    out = tmp_path / "mixed"
+    evaluate(_cfg(policy, out, episodes=1, precision="fp32"))
+    assert read_jsonl(out / "episodes.jsonl")[0]["precision"] == "fp32"
+    with pytest.raises(RecordMismatch, match="precision 'fp32'.*'bf16'"):
+        evaluate(_cfg(policy, out, episodes=2, precision="bf16"))
+    info = evaluate(_cfg(policy, out, episodes=2, precision="bf16", allow_mixed_precision=True))
+    assert info["aggregated"]["n_episodes"] == 2
+    assert [r["precision"] for r in read_jsonl(out / "episodes.jsonl")] == ["fp32", "bf16"]

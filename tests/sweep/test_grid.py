@@ -61,3 +61,26 @@ def test_user_grid_file_and_its_errors(tmp_path):
             load_grid(f)
     with pytest.raises(GridError, match="neither a built-in"):
         load_grid(tmp_path / "absent.yaml")
+
+
+def test_curve_steps_train_snapshots_and_evaluate_each(tmp_path):
+    """The curves grid: each cell trains with snapshot_steps and evaluates every snapshot
+    (into its own eval/) besides the final policy, under every condition."""
+    grid = load_grid("curves")
+    chains = plan(grid, Path("/tmp/unused"), Path("."))
+    cell = next(c for c in chains if c.key == "pick_place/equivdp3/n10/seed42")
+    train, *evals = cell.jobs
+    assert train.overrides["snapshot_steps"] == grid.curve_steps == [750, 1500, 2250]
+    outs = sorted(j.out for j in evals)
+    assert len(outs) == (1 + len(grid.curve_steps)) * len(grid.conditions)
+    assert f"{train.run_dir}/snapshots/step_0000750/eval/camera" in outs
+    assert f"{train.run_dir}/eval/id" in outs
+    base = "tasks: {pick_place: {dataset: d.zarr}}\nencoders: [pointnet]\nbudgets: [5]\n"
+    base += "seeds: [42]\nconditions: [id]\n"
+    for extra, message in (
+        ("curve_steps: [0]", "curve_steps"),
+        ("train: {snapshot_steps: [5]}", "snapshot_steps"),
+    ):
+        (tmp_path / "g.yaml").write_text(base + extra + "\n")
+        with pytest.raises(GridError, match=message):
+            load_grid(tmp_path / "g.yaml")

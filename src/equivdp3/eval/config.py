@@ -33,6 +33,7 @@ class EvalConfig:
     precision: str = "auto"  # planner inference path: fp32, bf16 or auto (DP3Planner.set_inference)
     progress: bool = True
     max_steps: int | None = None
+    allow_mixed_precision: bool = False  # resume a log written with another precision/device
 
     def __post_init__(self) -> None:
         if not self.policy:

@@ -13,6 +13,7 @@ options resumes from the log and produces the same records.
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 from typing import Any
@@ -38,8 +39,21 @@ def _header(cfg: EvalConfig, target: Target, pid: str) -> dict[str, Any]:
         "runner": cfg.runner,
         "workers": cfg.workers,
         "max_steps": cfg.max_steps,
+        "precision": planned_precision(cfg, target),
+        "device": None if target.kind == "expert" else cfg.device,
         "seed_schedule": "numpy SeedSequence(seed, spawn_key=(episode,)): words (scene, planner)",
     }
+
+
+def planned_precision(cfg: EvalConfig, target: Target) -> str | None:
+    """The inference path a planner's workers will take (``auto`` resolved here, from the
+    saved U-Net size and this machine), so a resume can refuse to mix paths."""
+    if target.kind == "expert":
+        return None
+    from equivdp3.policy.planner import resolve_precision
+
+    meta = json.loads((Path(target.policy_dir) / "config.json").read_text())
+    return resolve_precision(cfg.precision, int(meta.get("unet_parameters", 0)), cfg.device)
 
 
 def evaluate(cfg: EvalConfig) -> dict[str, Any]:
@@ -49,7 +63,17 @@ def evaluate(cfg: EvalConfig) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     with OutputLock(out):
         pid = target.policy_id()
-        ident = LogIdentity(target.task, cfg.condition, pid, cfg.seed, cfg.runner, cfg.max_steps)
+        ident = LogIdentity(
+            target.task,
+            cfg.condition,
+            pid,
+            cfg.seed,
+            cfg.runner,
+            cfg.max_steps,
+            precision=planned_precision(cfg, target),
+            device=None if target.kind == "expert" else cfg.device,
+            allow_mixed_precision=cfg.allow_mixed_precision,
+        )
         log = EpisodeLog(out / LOG_NAME, ident)
         done = log.load()
         todo = [i for i in range(cfg.episodes) if i not in done]

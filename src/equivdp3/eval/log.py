@@ -30,6 +30,9 @@ class LogIdentity:
     seed: int  # the evaluation seed the episode seeds derive from
     runner: str = "sync"
     max_steps: int | None = None  # a smoke cap; kept in ``log_spec.json`` beside the log
+    precision: str | None = None  # the planner's resolved inference path (None: expert)
+    device: str | None = None
+    allow_mixed_precision: bool = False
 
 
 class EpisodeLog:
@@ -63,6 +66,16 @@ class EpisodeLog:
                         "The file belongs to another evaluation: pass another --out, or move "
                         "the file away to start afresh."
                     )
+            if not ident.allow_mixed_precision:
+                for field_name in ("precision", "device"):
+                    got, want = getattr(rec, field_name), getattr(ident, field_name)
+                    if got is not None and want is not None and got != want:
+                        raise RecordMismatch(
+                            f"{where}: was planned with {field_name} {got!r}, this evaluation "
+                            f"uses {want!r}; episodes of two inference paths would be pooled "
+                            f"silently. Pass --precision/--device as before, another --out, or "
+                            "--allow-mixed-precision to pool them anyway."
+                        )
             want_seed = episode_seeds(ident.seed, rec.episode).scene
             if rec.seed != want_seed:
                 raise RecordMismatch(

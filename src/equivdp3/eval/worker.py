@@ -119,6 +119,8 @@ class EpisodeWorker:
             num_envs=1,
             runner=result.runner,
             end_stage=result.end_stage,
+            precision=getattr(self.policy, "precision", None),
+            device=None if spec.kind == "expert" else spec.device,
         )
 
     def close(self) -> None:

@@ -73,6 +73,19 @@ def bf16_matrix_units(device: torch.device) -> bool:
     return False
 
 
+def resolve_precision(precision: str, unet_parameters: int, device: str | torch.device) -> str:
+    """The inference path ``precision`` means for a U-Net of this size on ``device``: ``auto``
+    is bf16 where the device has bf16 matrix units and the U-Net has at least
+    ``AUTO_BF16_MIN_PARAMS`` parameters (weight traffic dominates), else fp32 (small networks
+    are bound by per-op overhead, which casts only add to)."""
+    if precision not in PRECISIONS:
+        raise PolicyConfigError(f"precision must be one of {PRECISIONS}, got {precision!r}")
+    if precision != "auto":
+        return precision
+    big = unet_parameters >= AUTO_BF16_MIN_PARAMS
+    return "bf16" if big and bf16_matrix_units(torch.device(device)) else "fp32"
+
+
 class DP3Planner(nn.Module):
     """See the module docstring. ``device`` is where weights and computation live; ``seed``
     seeds the generator of the DDIM initial noise (re-seeded by ``reset(seed)``)."""
@@ -242,17 +255,11 @@ class DP3Planner(nn.Module):
 
         ``fp32``: the plain eager path. ``bf16``: ``fast.inference_copy`` of the U-Net, bf16
         weights with convolutions as GEMMs (B = 1 planning is bound by reading the weights;
-        the encoder, the conditioning and the DDIM update stay float32). ``auto``: bf16 where
-        the device has bf16 matrix units (AMX, CUDA) and the U-Net is large enough
-        (>= ``AUTO_BF16_MIN_PARAMS``) for weight traffic to dominate, else fp32 (small
-        networks are bound by per-op overhead, which casts only add to). ``compile`` wraps
+        the encoder, the conditioning and the DDIM update stay float32). ``auto``: see
+        ``resolve_precision``. ``compile`` wraps
         the U-Net in torch.compile (CUDA: mode "reduce-overhead", i.e. CUDA graphs). Call it
         again after changing the weights: the bf16 copy is taken now."""
-        if precision not in PRECISIONS:
-            raise PolicyConfigError(f"precision must be one of {PRECISIONS}, got {precision!r}")
-        if precision == "auto":
-            big = self.num_parameters(self.unet) >= AUTO_BF16_MIN_PARAMS
-            precision = "bf16" if big and bf16_matrix_units(self.device) else "fp32"
+        precision = resolve_precision(precision, self.num_parameters(self.unet), self.device)
         net: nn.Module | None = None
         if precision == "bf16":
             net = inference_copy(self.unet, torch.bfloat16)

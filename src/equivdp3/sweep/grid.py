@@ -22,7 +22,7 @@ TASKS = ("pick_place", "loco_manip")
 ENCODERS = ("equivdp3", "pointnet", "pointnet_aug", "dgcnn", "pct", "blind")
 CONDITIONS = ("id", "ood", "camera")
 RUNNERS = ("sync", "threaded")
-BUILTIN_GRIDS = ("paper", "cpu", "quickstart")
+BUILTIN_GRIDS = ("paper", "cpu", "curves", "quickstart")
 # options of equivdp3.mimicgen.generate.run_command (what `equivdp3 generate` takes) a
 # recipe may set; the task's dataset path is its --out
 GENERATE_KEYS = {

@@ -1,9 +1,9 @@
 # The README's quick start: the whole pipeline at toy scale on 2 CPU cores in about 15
 # minutes. Five scripted Task 2 source demos, 20 MimicGen episodes, the cpu preset trained
-# for 200 gradient steps of batch 16 at budget 10 for EquivDP3, PointNet and the blind
-# control, each evaluated on 20 seeded ID and 20 camera-perturbed episodes, plus the
-# scripted expert as the upper reference. It shows that every stage runs and what the report
-# looks like; at this scale the planners are far from trained (see the cpu and paper grids).
+# with the cpu recipe (docs/learning.md) for 400 gradient steps of batch 16 at budget 10 for
+# EquivDP3, PointNet and the blind control, each evaluated on 20 seeded ID and 20
+# camera-perturbed episodes, plus the scripted expert as the upper reference. Run with
+# `--jobs 2`: the EquivDP3 chain on one core, the others on the second.
 name: quickstart
 preset: cpu
 tasks:
@@ -17,11 +17,11 @@ conditions: [id, camera]
 episodes: 20
 eval_seed: 0
 runner: sync
-eval_workers: 2
+eval_workers: 1
 experts: true
 device: cpu
 train:
-  max_steps: 200
+  max_steps: 400
   batch_size: 16
   lr: 0.001
-  warmup_steps: 20
+  warmup_steps: 50
