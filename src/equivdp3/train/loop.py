@@ -41,8 +41,6 @@ TRAIN_ARTEFACTS = (
     "policy",
     SNAPSHOTS,
 )
-
-
 RESUME_IGNORES = ("device", "num_threads")
 
 
@@ -254,11 +252,18 @@ def train(
     snapshots = set(cfg.snapshot_steps)
     train_s = sum(r.get("time_s", 0.0) for r in log)
 
-    def save_ema_policy(directory: Path, **extra) -> None:
+    @contextlib.contextmanager
+    def ema_weights():
         ema.store(model.parameters())
         ema.copy_to(model.parameters())
-        model.save_pretrained(directory, extra={"task": ds.task, "step": step, **extra})
-        ema.restore(model.parameters())
+        try:
+            yield
+        finally:
+            ema.restore(model.parameters())
+
+    def save_ema_policy(directory: Path, **extra) -> None:
+        with ema_weights():
+            model.save_pretrained(directory, extra={"task": ds.task, "step": step, **extra})
 
     model.train()
     epochs_run = 0
@@ -291,10 +296,10 @@ def train(
             bar.close()
             train_time = time.perf_counter() - t0
             train_s += train_time
-            ema.store(model.parameters())
-            ema.copy_to(model.parameters())
-            val_loss = _validation_loss(model, val_data, val_ids, cfg.batch_size, cfg.seed, device)
-            ema.restore(model.parameters())
+            with ema_weights():
+                val_loss = _validation_loss(
+                    model, val_data, val_ids, cfg.batch_size, cfg.seed, device
+                )
             record = {
                 "epoch": epoch + 1,
                 "step": step,
