@@ -47,13 +47,6 @@ class Perturbation:
         return ", ".join(parts) or "none"
 
 
-def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
-    axis = axis / np.linalg.norm(axis)
-    x, y, z = axis
-    k = np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])
-    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)
-
-
 def _rotate(quat: np.ndarray, rot: np.ndarray) -> np.ndarray:
     """The wxyz quaternion of ``rot @ R(quat)`` (a rotation in the pelvis frame), w >= 0."""
     q = tf.mat_to_quat(rot @ tf.quat_to_mat(quat))
@@ -77,7 +70,7 @@ class PerturbedPolicy:
         self._rng = np.random.default_rng(self.seed)
         directions = self._rng.normal(size=(2, 3))
         self._pos_offset = p.pos_offset * directions / np.linalg.norm(directions, axis=1)[:, None]
-        self._rot_offset = [_axis_angle(self._rng.normal(size=3), p.rot_offset) for _ in WRISTS]
+        self._rot_offset = [tf.axis_angle_to_mat(self._rng.normal(size=3), p.rot_offset) for _ in WRISTS]
         self._vel_offset = p.vel_offset * self._rng.choice([-1.0, 1.0], size=3)
         self._queue: deque[np.ndarray] = deque()
 
@@ -94,7 +87,7 @@ class PerturbedPolicy:
             out[pos] += self._pos_offset[i] + p.pos_noise * noise[i]
             rot = self._rot_offset[i]
             if p.rot_noise:
-                rot = _axis_angle(axes[i], angles[i]) @ rot
+                rot = tf.axis_angle_to_mat(axes[i], angles[i]) @ rot
             out[quat] = _rotate(out[quat], rot)
         out[C.BASE_VEL] += self._vel_offset + p.vel_noise * rng.normal(size=3)
         return out

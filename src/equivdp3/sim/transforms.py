@@ -85,3 +85,10 @@ def rot_z(yaw: float) -> np.ndarray:
 def yaw_of(rot: np.ndarray) -> float:
     """Heading (rotation about world z) of a rotation matrix."""
     return float(np.arctan2(rot[1, 0], rot[0, 0]))
+
+
+def axis_angle_to_mat(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rotation by ``angle`` (rad) about ``axis`` (any non-zero length; Rodrigues)."""
+    x, y, z = np.asarray(axis, dtype=np.float64) / np.linalg.norm(axis)
+    k = np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)
