@@ -6,18 +6,22 @@ import json
 
 from equivdp3.analysis.collect import collect_runs
 from equivdp3.analysis.report import build_report
+from equivdp3.io import atomic_write_json
 
 
 def test_snapshot_evaluations_are_curve_points_not_cells(tree, tmp_path):
     tree.add_eval("pick_place", "equivdp3", 10, 42, "id", 18, 20)  # the final policy
     tree.add_eval("pick_place", "equivdp3", 10, 42, "id", 3, 20, snapshot=(500, 1800.0))
     tree.add_eval("pick_place", "equivdp3", 10, 42, "id", 11, 20, snapshot=(1500, 5400.0))
+    run = tree.run_dir("pick_place", "equivdp3", 10, 42)
+    atomic_write_json(run / "policy" / "config.json", {"step": 3000, "train_s": 10800.0})
     col = collect_runs(tree.root)
     assert [ev.successes for ev in col.evaluations] == [18]  # snapshots stay out of cells
     points = sorted(col.curves, key=lambda p: p.step)
     assert [(p.step, p.successes, p.trials, p.train_s) for p in points] == [
         (500, 3, 20, 1800.0),
         (1500, 11, 20, 5400.0),
+        (3000, 18, 20, 10800.0),  # the final policy closes each curve
     ]
     assert points[0].run.encoder == "equivdp3" and points[0].run.n_demo == 10
     report = build_report(tree.root, tmp_path / "report")

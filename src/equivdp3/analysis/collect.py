@@ -292,40 +292,52 @@ def curve_sort_key(point: CurvePoint) -> tuple:
 
 
 def _collect_curves(root: Path, warnings: list[str], strict: bool) -> list[CurvePoint]:
-    """Evaluations of training snapshots: ``RUN/snapshots/step_<k>/eval/<cond>/``, with the
-    run's identity from ``RUN/config.json`` and the step from the snapshot's own config."""
-    points = []
+    """Evaluations of training snapshots, ``RUN/snapshots/step_<k>/eval/<cond>/``, with the
+    run's identity from ``RUN/config.json`` and the step from the snapshot's own config;
+    a run with snapshot points also contributes its final policy's evaluations (the last
+    point of its curves, at the step its ``policy/config.json`` records)."""
+    points, runs = [], set()
     for path in sorted(root.glob(f"**/{SNAPSHOTS}/step_*/eval/*/episodes.jsonl")):
-        snapshot, run_dir = path.parents[2], path.parents[4]
-        try:
-            identity = _identity(run_dir / "config.json", path, root)
-            if identity is None:
-                raise MalformedRun("a snapshot needs its run's config.json", path)
-            meta = _load_config(snapshot / "config.json")
-            if not isinstance(meta.get("step"), int):
-                raise MalformedRun("snapshot config.json has no integer 'step'", snapshot)
-            records = _read_records(path)
-            if {r.task for r in records} != {identity.task}:
-                raise MalformedRun(f"records are not all for task {identity.task!r}", path)
-        except MalformedRun as err:
-            if strict:
-                raise
-            warnings.append(f"skipped {path.relative_to(root)}: {err}")
-            continue
-        unique = {(r.seed, r.episode): r for r in records}
-        run_cfg = _load_config(run_dir / "config.json").get("train", {})
-        points.append(
-            CurvePoint(
-                run=identity,
-                step=meta["step"],
-                train_s=meta.get("train_s"),
-                threads=run_cfg.get("num_threads"),
-                condition=records[0].condition if records else path.parent.name,
-                records=list(unique.values()),
-            )
-        )
+        point = _curve_point(path, path.parents[2], path.parents[4], root, warnings, strict)
+        if point is not None:
+            points.append(point)
+            runs.add(path.parents[4])
+    for run_dir in sorted(runs):
+        for path in sorted(run_dir.glob("eval/*/episodes.jsonl")):
+            point = _curve_point(path, run_dir / "policy", run_dir, root, warnings, strict)
+            if point is not None:
+                points.append(point)
     return points
 
+
+def _curve_point(
+    path: Path, policy_dir: Path, run_dir: Path, root: Path, warnings: list[str], strict: bool
+) -> CurvePoint | None:
+    try:
+        identity = _identity(run_dir / "config.json", path, root)
+        if identity is None:
+            raise MalformedRun("a learning-curve point needs its run's config.json", path)
+        meta = _load_config(policy_dir / "config.json")
+        if not isinstance(meta.get("step"), int):
+            raise MalformedRun("the policy's config.json has no integer 'step'", policy_dir)
+        records = _read_records(path)
+        if {r.task for r in records} != {identity.task}:
+            raise MalformedRun(f"records are not all for task {identity.task!r}", path)
+    except MalformedRun as err:
+        if strict:
+            raise
+        warnings.append(f"skipped {path.relative_to(root)}: {err}")
+        return None
+    unique = {(r.seed, r.episode): r for r in records}
+    train_cfg = _load_config(run_dir / "config.json").get("train", {})
+    return CurvePoint(
+        run=identity,
+        step=meta["step"],
+        train_s=meta.get("train_s"),
+        threads=train_cfg.get("num_threads"),
+        condition=records[0].condition if records else path.parent.name,
+        records=list(unique.values()),
+    )
 
 def _warn_ambiguous(evaluations: list[Evaluation], warnings: list[str]) -> None:
     """Two checkpoints claiming the same training run, or one policy_id under two runs."""

@@ -234,7 +234,11 @@ def learning_curves(points: list[CurvePoint], out_dir: Path) -> list[Path]:
     column per (task, condition), a line per (encoder, budget), 95 % Wilson bars."""
     if not points:
         return []
-    panels = sorted({(p.run.task, p.condition) for p in points}, key=str)
+    panels = [
+        (task, cond)
+        for task in order_tasks({p.run.task for p in points})
+        for cond in order_conditions({p.condition for p in points if p.run.task == task})
+    ]
     fig = Figure(figsize=(4.2 * len(panels), 6.4))
     axes = fig.subplots(2, len(panels), squeeze=False, sharey=True)
     lines = sorted({(p.run.encoder, p.run.n_demo) for p in points}, key=str)
