@@ -339,6 +339,7 @@ def _curve_point(
         records=list(unique.values()),
     )
 
+
 def _warn_ambiguous(evaluations: list[Evaluation], warnings: list[str]) -> None:
     """Two checkpoints claiming the same training run, or one policy_id under two runs."""
     by_run: dict[tuple, set[str]] = {}

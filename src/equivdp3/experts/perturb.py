@@ -70,7 +70,9 @@ class PerturbedPolicy:
         self._rng = np.random.default_rng(self.seed)
         directions = self._rng.normal(size=(2, 3))
         self._pos_offset = p.pos_offset * directions / np.linalg.norm(directions, axis=1)[:, None]
-        self._rot_offset = [tf.axis_angle_to_mat(self._rng.normal(size=3), p.rot_offset) for _ in WRISTS]
+        self._rot_offset = [
+            tf.axis_angle_to_mat(self._rng.normal(size=3), p.rot_offset) for _ in WRISTS
+        ]
         self._vel_offset = p.vel_offset * self._rng.choice([-1.0, 1.0], size=3)
         self._queue: deque[np.ndarray] = deque()
 
