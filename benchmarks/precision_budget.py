@@ -36,6 +36,16 @@ VELOCITY_SETTINGS = [
 ]
 
 
+def label(setting: dict) -> str:
+    """The setting in the units it was chosen in: cm, degrees, m/s (rad/s for wz)."""
+    units = {"pos": (1 / CM, "cm"), "rot": (1 / DEG, "deg"), "vel": (1.0, "m/s")}
+    parts = []
+    for key, value in setting.items():
+        scale, unit = units[key.split("_")[0]]
+        parts.append(f"{key.replace('_', ' ')} {value * scale:g} {unit}")
+    return ", ".join(parts) or "none"
+
+
 def run_setting(task: str, setting: dict, seeds: list[int], env) -> dict:
     from equivdp3 import experts
     from equivdp3.analysis.stats import wilson_interval
@@ -55,7 +65,7 @@ def run_setting(task: str, setting: dict, seeds: list[int], env) -> dict:
     lo, hi = wilson_interval(ok, len(seeds))
     return {
         "setting": setting,
-        "label": pert.label(),
+        "label": label(setting),
         "successes": ok,
         "episodes": len(seeds),
         "wilson_95": [lo, hi],

@@ -42,10 +42,6 @@ class Perturbation:
             if value < 0:
                 raise ValueError(f"Perturbation.{name} must be >= 0, got {value}")
 
-    def label(self) -> str:
-        parts = [f"{k}={v:g}" for k, v in asdict(self).items() if v]
-        return ", ".join(parts) or "none"
-
 
 def _rotate(quat: np.ndarray, rot: np.ndarray) -> np.ndarray:
     """The wxyz quaternion of ``rot @ R(quat)`` (a rotation in the pelvis frame), w >= 0."""
