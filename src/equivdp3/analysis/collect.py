@@ -10,6 +10,9 @@ Pooling: every record with the same (checkpoint = run identity + policy_id, cond
 evaluation, however many files or evaluation seeds it came from; different training seeds
 stay separate evaluations. An episode logged twice (same policy_id, condition, seed and
 episode index, e.g. a resumed evaluation that re-ran it) is counted once.
+
+Training snapshots (``RUN/snapshots/step_<k>/eval/...``, see ``equivdp3.layout``) are not
+cells: they are collected apart as learning-curve points (``Collection.curves``).
 """
 
 from __future__ import annotations
