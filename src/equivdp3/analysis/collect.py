@@ -47,15 +47,10 @@ class RunIdentity:
     encoder_parameters: int | None = None
 
 
-@dataclass
-class Evaluation:
-    """All episodes of one checkpoint under one condition, pooled over files and eval seeds."""
+class _Tally:
+    """Counts over ``self.records``, for anything that holds a list of episode records."""
 
-    run: RunIdentity
-    policy_id: str
-    condition: str
-    records: list[EpisodeRecord] = field(default_factory=list)
-    sources: list[Path] = field(default_factory=list)
+    records: list[EpisodeRecord]
 
     @property
     def trials(self) -> int:
@@ -71,7 +66,18 @@ class Evaluation:
 
 
 @dataclass
-class CurvePoint:
+class Evaluation(_Tally):
+    """All episodes of one checkpoint under one condition, pooled over files and eval seeds."""
+
+    run: RunIdentity
+    policy_id: str
+    condition: str
+    records: list[EpisodeRecord] = field(default_factory=list)
+    sources: list[Path] = field(default_factory=list)
+
+
+@dataclass
+class CurvePoint(_Tally):
     """One training snapshot of a run (``snapshots/step_<k>/``) under one condition: a point
     of a learning curve. ``train_s``: training wall seconds up to that step (as logged)."""
 
@@ -81,14 +87,6 @@ class CurvePoint:
     threads: int | None
     condition: str
     records: list[EpisodeRecord] = field(default_factory=list)
-
-    @property
-    def trials(self) -> int:
-        return len(self.records)
-
-    @property
-    def successes(self) -> int:
-        return sum(1 for r in self.records if r.success)
 
 
 @dataclass

@@ -255,7 +255,7 @@ def learning_curves(points: list[CurvePoint], out_dir: Path) -> list[Path]:
             )
             if not pts:
                 continue
-            pct = [100 * p.successes / p.trials for p in pts]
+            pct = [p.success_pct for p in pts]
             ci = [wilson_interval(p.successes, p.trials) for p in pts]
             err = [
                 [y - 100 * lo for y, (lo, _) in zip(pct, ci, strict=True)],

@@ -671,7 +671,7 @@ def _section_curves(res: Results, figures: list[Path], out: Path) -> list[str]:
                 str(p.step),
                 fmt(curve_cpu_hours(p), 2),
                 f"{p.successes}/{p.trials}",
-                f"{100 * p.successes / p.trials:.0f} [{100 * lo:.0f}, {100 * hi:.0f}]",
+                f"{p.success_pct:.0f} [{100 * lo:.0f}, {100 * hi:.0f}]",
             ]
         )
     headers = [
