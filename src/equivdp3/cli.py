@@ -128,7 +128,7 @@ def eval_cmd(
 
 @app.command("sweep")
 def sweep_cmd(
-    grid: Annotated[str, typer.Option(help="paper, cpu, quickstart, or a grid YAML file.")],
+    grid: Annotated[str, typer.Option(help="paper, cpu, curves, quickstart, or a grid YAML file.")],
     out: Annotated[str, typer.Option(help="Sweep folder: runs/ and sweep/ land here.")],
     launcher: Annotated[str, typer.Option(help="local, ray or slurm.")] = "local",
     dry_run: Annotated[bool, typer.Option(help="Print the job plan; run nothing.")] = False,
