@@ -79,7 +79,12 @@ def main() -> None:
     ap.add_argument("--task", default="pick_place", choices=["pick_place", "loco_manip"])
     ap.add_argument("--episodes", type=int, default=50)
     ap.add_argument("--seed", type=int, default=8000)
-    ap.add_argument("--json", default=None, help="also write the rows here")
+    ap.add_argument("--json", default=None, help="also write the rows here (after each row)")
+    ap.add_argument(
+        "--only",
+        default=None,
+        help="comma-separated kinds to run: none, pos, rot, vel (default all)",
+    )
     args = ap.parse_args()
 
     from equivdp3 import sim
@@ -88,6 +93,9 @@ def main() -> None:
     env = sim.make(args.task, condition="id")
     seeds = list(range(args.seed, args.seed + args.episodes))
     settings = WRIST_SETTINGS + (VELOCITY_SETTINGS if args.task == "loco_manip" else [])
+    if args.only:
+        kinds = set(args.only.split(","))
+        settings = [s for s in settings if ({k.split("_")[0] for k in s} or {"none"}) <= kinds]
     print(f"# {args.task}: expert success under perturbed commands, seeds {seeds[0]}..{seeds[-1]}")
     print(f"# machine: {describe()}")
     print("| perturbation | success | 95% CI | failures | CPU s |")
@@ -102,10 +110,10 @@ def main() -> None:
             f"{100 * lo:.0f}-{100 * hi:.0f}% | {row['failure_reasons'] or '-'} | {row['cpu_s']:.0f} |",
             flush=True,
         )
-    if args.json:
-        from equivdp3.io import atomic_write_json
+        if args.json:
+            from equivdp3.io import atomic_write_json
 
-        atomic_write_json(args.json, {"task": args.task, "machine": describe(), "rows": rows})
+            atomic_write_json(args.json, {"task": args.task, "machine": describe(), "rows": rows})
 
 
 if __name__ == "__main__":
