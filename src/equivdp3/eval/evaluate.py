@@ -27,10 +27,10 @@ from equivdp3.eval.target import Target, resolve
 from equivdp3.eval.worker import WorkerSpec, video_path
 
 
-def _header(cfg: EvalConfig, target: Target, pid: str) -> dict[str, Any]:
+def _header(cfg: EvalConfig, target: Target, ident: LogIdentity) -> dict[str, Any]:
     return {
         "policy": str(target.policy_dir) if target.policy_dir else "expert",
-        "policy_id": pid,
+        "policy_id": ident.policy_id,
         "policy_fingerprint": target.fingerprint(),
         "task": target.task,
         "condition": cfg.condition,
@@ -39,8 +39,8 @@ def _header(cfg: EvalConfig, target: Target, pid: str) -> dict[str, Any]:
         "runner": cfg.runner,
         "workers": cfg.workers,
         "max_steps": cfg.max_steps,
-        "precision": planned_precision(cfg, target),
-        "device": None if target.kind == "expert" else cfg.device,
+        "precision": ident.precision,
+        "device": ident.device,
         "seed_schedule": "numpy SeedSequence(seed, spawn_key=(episode,)): words (scene, planner)",
     }
 
@@ -111,7 +111,7 @@ def evaluate(cfg: EvalConfig) -> dict[str, Any]:
             for i in range(min(cfg.video, cfg.episodes))
             if (p := video_path(out / "videos", i)).exists()
         ]
-        header = _header(cfg, target, pid)
+        header = _header(cfg, target, ident)
         header["eval_s_this_run"] = time.perf_counter() - started
         return write_eval_info(out, records, header, videos)
 
