@@ -10,6 +10,10 @@ from typing import Annotated
 
 import typer
 
+from equivdp3.spec import TASKS
+from equivdp3.sweep.grid import BUILTIN_GRIDS
+
+TASK_HELP = "Task: " + ", ".join(TASKS) + "."
 app = typer.Typer(
     name="equivdp3",
     help="EquivDP3: SIM(3)-invariant point-cloud diffusion planning for the Unitree G1 in MuJoCo.",
@@ -128,7 +132,7 @@ def eval_cmd(
 
 @app.command("sweep")
 def sweep_cmd(
-    grid: Annotated[str, typer.Option(help="paper, cpu, curves, quickstart, or a grid YAML file.")],
+    grid: Annotated[str, typer.Option(help=", ".join(BUILTIN_GRIDS) + ", or a grid YAML file.")],
     out: Annotated[str, typer.Option(help="Sweep folder: runs/ and sweep/ land here.")],
     launcher: Annotated[str, typer.Option(help="local, ray or slurm.")] = "local",
     dry_run: Annotated[bool, typer.Option(help="Print the job plan; run nothing.")] = False,
@@ -202,7 +206,7 @@ def report_cmd(
 @app.command("render")
 def render_cmd(
     out: Annotated[str, typer.Option(help="Folder for the MP4, the cloud PNG and a JSON summary.")],
-    task: Annotated[str, typer.Option(help="pick_place or loco_manip.")] = "pick_place",
+    task: Annotated[str, typer.Option(help=TASK_HELP)] = "pick_place",
     policy: Annotated[
         str, typer.Option(help="`expert`, a saved planner directory, or a run directory.")
     ] = "expert",
@@ -235,7 +239,7 @@ def render_cmd(
 
 @app.command("expert-rate")
 def expert_rate_cmd(
-    task: Annotated[str, typer.Option(help="Task: pick_place or loco_manip.")] = "pick_place",
+    task: Annotated[str, typer.Option(help=TASK_HELP)] = "pick_place",
     condition: Annotated[str, typer.Option(help="Condition: id, ood or camera.")] = "id",
     episodes: Annotated[int, typer.Option(help="Number of seeded episodes.")] = 100,
     seed: Annotated[int, typer.Option(help="First seed; episodes use seed, seed+1, ...")] = 0,
@@ -255,7 +259,7 @@ def expert_rate_cmd(
 @app.command("record")
 def record_cmd(
     out: Annotated[Path, typer.Option(help="Zarr store to create or extend (resumes).")],
-    task: Annotated[str, typer.Option(help="Task: pick_place or loco_manip.")] = "pick_place",
+    task: Annotated[str, typer.Option(help=TASK_HELP)] = "pick_place",
     condition: Annotated[str, typer.Option(help="Condition: id, ood or camera.")] = "id",
     episodes: Annotated[int, typer.Option(help="Successful episodes to record.")] = 5,
     seed: Annotated[int, typer.Option(help="First seed to try.")] = 0,
@@ -328,7 +332,7 @@ def train_cmd(
 def generate_cmd(
     sources: Annotated[Path, typer.Option(help="Source store (recorded expert episodes).")],
     out: Annotated[Path, typer.Option(help="Zarr store to write (DP3 layout).")],
-    task: Annotated[str | None, typer.Option(help="pick_place or loco_manip.")] = None,
+    task: Annotated[str | None, typer.Option(help=TASK_HELP)] = None,
     n: Annotated[int | None, typer.Option(help="Successful episodes to generate.")] = None,
     recipe: Annotated[
         str | None,

@@ -16,6 +16,12 @@ CONTROL_HZ = 50
 PHYSICS_DT = 0.005
 SUBSTEPS = 4
 
+# Task and condition names: the one list every layer validates against and every registry
+# (sim tasks, experts, subtask annotations, report labels) must cover.
+PAPER_TASKS = ("loco_manip", "pick_place")  # the paper's Task 1 and Task 2
+TASKS = (*PAPER_TASKS, "pick_place_wide")  # + variants beyond the paper
+CONDITIONS = ("id", "ood", "camera")
+
 
 class Command:
     """Slices of the 23-d whole-body command (paper, Sec. III-A)."""

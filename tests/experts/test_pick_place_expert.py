@@ -55,3 +55,16 @@ def test_policy_contract_chunks(env):
     expert.reset()
     first = expert.select_action(obs)
     np.testing.assert_allclose(first, chunk[0])
+
+
+@pytest.mark.parametrize("corner", [(0.22, 0.08, -0.70), (0.28, 0.08, 0.70)])
+def test_expert_solves_the_wide_variant_at_its_range_corners(corner):
+    """The wide range is only as wide as the expert can still solve: its corners."""
+    from equivdp3.sim.record import rollout
+
+    x, y, yaw = corner
+    env = sim.make(
+        "pick_place_wide", box_x=(x, x), box_y=(y, y), box_yaw=(yaw, yaw), box_yaw_ood=(0.8, 0.9)
+    )
+    result = rollout(env, experts.make("pick_place_wide", env), seed=3, cloud_every=8)
+    assert result.success, result.meta

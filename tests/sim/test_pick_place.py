@@ -102,3 +102,25 @@ def test_without_end_on_success_the_episode_goes_on():
     _place_box(env, (*c.bin_xy, c.table_height + c.bin_wall_thickness + c.box_size[2] / 2 + 0.002))
     terminated, truncated, info = _run(env, 20)
     assert not terminated and not truncated and info["success"] and info["step"] == 20
+
+
+def test_wide_variant_draws_box_poses_far_outside_the_paper_range():
+    wide = sim.make("pick_place_wide", condition="id", max_steps=30)
+    narrow = sim.make("pick_place", condition="id", max_steps=30).task_config
+    c = wide.task_config
+    assert wide.task == "pick_place_wide"
+    for field in ("box_x", "box_y", "box_yaw"):
+        lo, hi = getattr(c, field)
+        n_lo, n_hi = getattr(narrow, field)
+        assert hi - lo > 2 * (n_hi - n_lo), field
+    starts = []
+    for seed in range(40):
+        wide.reset(seed=seed, capture_cloud=False)
+        starts.append(wide.episode_meta["box_start"])
+    x, y, _, yaw = np.array(starts).T
+    assert c.box_x[0] <= x.min() and x.max() <= c.box_x[1]
+    assert c.box_yaw[0] <= yaw.min() and yaw.max() <= c.box_yaw[1]
+    # most episodes put the box where the paper's Task 2 never does
+    outside = (x < narrow.box_x[0]) | (x > narrow.box_x[1]) | (y < narrow.box_y[0])
+    outside |= (y > narrow.box_y[1]) | (np.abs(yaw) > narrow.box_yaw[1])
+    assert outside.mean() > 0.8

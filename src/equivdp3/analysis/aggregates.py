@@ -17,8 +17,9 @@ import math
 from dataclasses import dataclass, field
 
 from equivdp3.analysis.cells import CellKey, Cells
-from equivdp3.analysis.labels import BLIND, HIGH_DATA, LOW_DATA, SIGHTED, TASKS, order_encoders
+from equivdp3.analysis.labels import BLIND, HIGH_DATA, LOW_DATA, SIGHTED, order_encoders
 from equivdp3.analysis.stats import fisher_p, mean, sample_sd
+from equivdp3.spec import PAPER_TASKS
 
 AGGREGATE_CONDITIONS: tuple[str, ...] = ("id", "ood")
 
@@ -50,7 +51,7 @@ class Aggregate:
 def expected_cells(encoder: str, budgets: tuple[int, ...]) -> list[CellKey]:
     return [
         CellKey(task, encoder, n, cond)
-        for task in TASKS
+        for task in PAPER_TASKS
         for n in budgets
         for cond in AGGREGATE_CONDITIONS
     ]

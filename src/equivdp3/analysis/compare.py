@@ -18,13 +18,13 @@ from equivdp3.analysis.labels import (
     HIGH_DATA,
     LATENCY_BUDGET_MS,
     LOW_DATA,
-    TASKS,
     encoder_label,
     order_encoders,
 )
 from equivdp3.analysis.results import Results
 from equivdp3.analysis.stats import mean, wilson_interval
 from equivdp3.analysis.tables import is_sighted
+from equivdp3.spec import PAPER_TASKS
 
 REPRODUCED = "reproduced"
 NOT_REPRODUCED = "not reproduced"
@@ -51,7 +51,7 @@ def _sighted_trained(res: Results) -> list[str]:
 
 
 def _regime_keys(encoder: str, budgets: tuple[int, ...]) -> list[tuple[str, int, str]]:
-    return [(t, n, c) for t in TASKS for n in budgets for c in AGGREGATE_CONDITIONS]
+    return [(t, n, c) for t in PAPER_TASKS for n in budgets for c in AGGREGATE_CONDITIONS]
 
 
 def _mean_on(res: Results, encoder: str, keys) -> float | None:

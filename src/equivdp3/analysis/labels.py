@@ -5,14 +5,19 @@ The order of encoders follows the paper's main table, so rows and columns line u
 
 from __future__ import annotations
 
-TASKS: tuple[str, ...] = ("loco_manip", "pick_place")
-TASK_LABELS: dict[str, str] = {"loco_manip": "Task 1", "pick_place": "Task 2"}
+from equivdp3.spec import CONDITIONS, TASKS
+
+TASK_LABELS: dict[str, str] = {
+    "loco_manip": "Task 1",
+    "pick_place": "Task 2",
+    "pick_place_wide": "Task 2 wide",
+}
 TASK_TITLES: dict[str, str] = {
     "loco_manip": "Task 1 (loco-manipulation)",
     "pick_place": "Task 2 (pick-and-place)",
+    "pick_place_wide": "Task 2 wide (pick-and-place, wide box poses)",
 }
 
-CONDITIONS: tuple[str, ...] = ("id", "ood", "camera")
 CONDITION_LABELS: dict[str, str] = {"id": "ID", "ood": "OOD", "camera": "Camera"}
 
 SIGHTED: tuple[str, ...] = ("equivdp3", "pointnet", "pointnet_aug", "dgcnn", "pct")
@@ -36,6 +41,7 @@ HIGH_DATA: tuple[int, ...] = (50, 100)
 SUBGOALS: dict[str, tuple[str, ...]] = {
     "loco_manip": ("sg1", "sg2", "sg3", "sg4"),
     "pick_place": ("pick", "place"),
+    "pick_place_wide": ("pick", "place"),
 }
 SUBGOAL_LABELS: dict[str, str] = {
     "sg1": "SG1",

@@ -6,9 +6,8 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from equivdp3.eval.exceptions import EvalConfigError
+from equivdp3.spec import CONDITIONS, TASKS
 
-TASKS = ("pick_place", "loco_manip")
-CONDITIONS = ("id", "ood", "camera")
 RUNNERS = ("sync", "threaded")
 
 

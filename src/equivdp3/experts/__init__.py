@@ -8,6 +8,7 @@ import importlib
 
 EXPERTS: dict[str, str] = {
     "pick_place": "equivdp3.experts.pick_place:PickPlaceExpert",
+    "pick_place_wide": "equivdp3.experts.pick_place:PickPlaceExpert",
     "loco_manip": "equivdp3.experts.loco_manip:LocoManipExpert",
 }
 

@@ -78,6 +78,7 @@ LOCO_MANIP_SUBTASKS: tuple[SubtaskSpec, ...] = (
 
 SUBTASKS: dict[str, tuple[SubtaskSpec, ...]] = {
     "pick_place": PICK_PLACE_SUBTASKS,
+    "pick_place_wide": PICK_PLACE_SUBTASKS,
     "loco_manip": LOCO_MANIP_SUBTASKS,
 }
 

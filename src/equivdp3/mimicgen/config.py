@@ -7,8 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from equivdp3.mimicgen.exceptions import MimicGenError
-
-TASKS = ("pick_place", "loco_manip")
+from equivdp3.spec import CONDITIONS, TASKS
 
 
 @dataclass(frozen=True)
@@ -71,8 +70,6 @@ class GenerateConfig:
     def __post_init__(self) -> None:
         if self.task not in TASKS:
             raise MimicGenError(f"task must be one of {TASKS}, got {self.task!r}")
-        from equivdp3.sim.conditions import CONDITIONS
-
         if self.condition not in CONDITIONS:
             raise MimicGenError(f"condition must be one of {CONDITIONS}, got {self.condition!r}")
         if self.n < 1:

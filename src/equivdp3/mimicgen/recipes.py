@@ -17,8 +17,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from equivdp3.mimicgen.config import TASKS, EpisodeConfig
+from equivdp3.mimicgen.config import EpisodeConfig
 from equivdp3.mimicgen.exceptions import MimicGenError
+from equivdp3.spec import TASKS
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,8 @@ class Recipe:
 RECIPES: dict[str, Recipe] = {
     "loco_manip": Recipe("loco_manip", "loco_manip", n_sources=1, n_episodes=200),
     "pick_place": Recipe("pick_place", "pick_place", n_sources=5, n_episodes=360),
+    # beyond the paper: Task 2's recipe on the wide box-pose range
+    "pick_place_wide": Recipe("pick_place_wide", "pick_place_wide", n_sources=5, n_episodes=360),
 }
 
 

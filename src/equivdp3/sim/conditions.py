@@ -20,8 +20,7 @@ import numpy as np
 
 from equivdp3.sim.camera import CloudPerturbation
 from equivdp3.sim.exceptions import InvalidConfig, UnknownCondition
-
-CONDITIONS = ("id", "ood", "camera")
+from equivdp3.spec import CONDITIONS
 
 
 @dataclass(frozen=True)

@@ -16,13 +16,12 @@ from typing import Any
 
 import yaml
 
+from equivdp3.spec import CONDITIONS, TASKS
 from equivdp3.sweep.exceptions import GridError
 
-TASKS = ("pick_place", "loco_manip")
 ENCODERS = ("equivdp3", "pointnet", "pointnet_aug", "dgcnn", "pct", "blind")
-CONDITIONS = ("id", "ood", "camera")
 RUNNERS = ("sync", "threaded")
-BUILTIN_GRIDS = ("paper", "cpu", "curves", "quickstart")
+BUILTIN_GRIDS = ("paper", "cpu", "curves", "quickstart", "wide")
 # options of equivdp3.mimicgen.generate.run_command (what `equivdp3 generate` takes) a
 # recipe may set; the task's dataset path is its --out
 GENERATE_KEYS = {

@@ -15,6 +15,13 @@ z in [0.13, 0.25] above the pelvis. The box is tall (0.24 m) so the palms grasp 
 above the pelvis, the bin's walls are low (0.035 m) so the right palm, beside the box, clears
 them, and the box is lowered into the bin at the height it was picked from. The arms start
 raised above the table (``ready_left_wrist``); the waist is stiffened (``waist_gains``).
+
+``pick_place_wide`` (beyond the paper) is the same scene with box poses drawn from a range
+2.4x wider in x, 3.7x in y and 2.7x in yaw (6 x 11 cm and +-40 deg, against 2.5 x 3 cm and
++-15 deg): a planner that does not read the box's pose from the cloud cannot grasp it. The
+range is what the scripted expert still solves. Measured at fixed poses, 3 seeds each: 3/3
+at every corner but (x 0.28, y 0.20, yaw -40 deg), 0/3, where the left arm runs out of
+reach (hence y up to 0.19); at x 0.30 and yaw +-40 deg 0-3/3.
 """
 
 from __future__ import annotations
@@ -65,14 +72,25 @@ class PickPlaceConfig:
             raise InvalidConfig("Task 2 is fixed-base: env.fixed_base must be True")
 
 
+@dataclass(frozen=True)
+class PickPlaceWideConfig(PickPlaceConfig):
+    """Task 2 with box poses that proprioception alone cannot solve (see the module doc)."""
+
+    box_x: tuple[float, float] = (0.22, 0.28)
+    box_y: tuple[float, float] = (0.08, 0.19)
+    box_yaw: tuple[float, float] = (-0.70, 0.70)  # about +-40 deg
+    box_yaw_ood: tuple[float, float] = (0.72, 0.85)  # 41-49 deg
+
+
 class PickPlaceEnv(BoxInBinEnv):
     """``equivdp3.sim.make("pick_place", condition=...)``."""
 
     task = "pick_place"
+    CONFIG = PickPlaceConfig
     SUBGOALS = ("pick", "place")
 
     def __init__(self, config: PickPlaceConfig | None = None, condition: str = "id") -> None:
-        self.task_config = config or PickPlaceConfig()
+        self.task_config = config or self.CONFIG()
         super().__init__(self.task_config.env, condition)
         self._bind_box_and_bin()
 
@@ -127,3 +145,15 @@ def make_pick_place(condition: str = "id", **options) -> PickPlaceEnv:
     (``max_steps``, ``contact`` or a preset name, ``ik`` or a backend name, ...) go to its
     EnvConfig."""
     return make_task_env(PickPlaceEnv, PickPlaceConfig, condition, options)
+
+
+class PickPlaceWideEnv(PickPlaceEnv):
+    """``equivdp3.sim.make("pick_place_wide", condition=...)``."""
+
+    task = "pick_place_wide"
+    CONFIG = PickPlaceWideConfig
+
+
+def make_pick_place_wide(condition: str = "id", **options) -> PickPlaceWideEnv:
+    """Factory for ``sim.make``: as ``make_pick_place``, with the wide box-pose ranges."""
+    return make_task_env(PickPlaceWideEnv, PickPlaceWideConfig, condition, options)

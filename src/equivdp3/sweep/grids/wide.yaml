@@ -1,0 +1,28 @@
+# Beyond the paper: Task 2 with wide box poses (pick_place_wide: 6 x 11 cm and +-40 deg,
+# against the paper's 2.5 x 3 cm and +-15 deg), where proprioception alone cannot place the
+# hands on the box. EquivDP3, PointNet and the blind control at budget 10, trained with the
+# cpu recipe (docs/learning.md), each evaluated on 50 seeded episodes per condition; the
+# EMA policy at 1500 steps is also evaluated in distribution (a learning-curve point).
+name: wide
+preset: cpu
+tasks:
+  pick_place_wide:
+    dataset: data/pick_place_wide.zarr   # relative to --data-root (default: the current directory)
+    generate: {recipe: pick_place_wide, n: 60, sources: data/sources/pick_place_wide.zarr, workers: 2}
+encoders: [equivdp3, pointnet, blind]
+budgets: [10]
+seeds: [42]
+conditions: [id, ood, camera]
+episodes: 50
+eval_seed: 0
+runner: sync
+eval_workers: 1
+experts: true
+device: cpu
+train:
+  max_steps: 3000
+  batch_size: 16
+  lr: 0.001
+  warmup_steps: 100
+curve_steps: [1500]
+curve_conditions: [id]
