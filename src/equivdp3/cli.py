@@ -102,6 +102,14 @@ def eval_cmd(
         bool,
         typer.Option(help="Resume a log written with another precision or device anyway."),
     ] = False,
+    probe: Annotated[
+        str,
+        typer.Option(
+            help="Perception probe: none, or feed the planner a doctored cloud: zero, freeze "
+            "(the first frame), swap (another scene, the robot as it is), shuffle (another "
+            "scene at every call). Logged under <run>/probes/<probe>/eval/<condition>/."
+        ),
+    ] = "none",
 ) -> None:
     """Evaluate a policy on seeded episodes (resumable): episodes.jsonl + eval_info.json."""
     from equivdp3.eval import EvalConfig, evaluate
@@ -121,6 +129,7 @@ def eval_cmd(
         max_steps=max_steps,
         progress=progress,
         allow_mixed_precision=allow_mixed_precision,
+        probe=probe,
     )
     agg = evaluate(cfg)["aggregated"]
     lo, hi = agg["success_ci95"]

@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 SNAPSHOTS = "snapshots"  # <run>/snapshots/step_<k>/: EMA policies saved during training
+PROBES = "probes"  # <policy base>/probes/<probe>/eval/<condition>/: probed evaluations
 
 
 def snapshot_dir(run: str | Path, step: int) -> Path:
@@ -15,3 +16,10 @@ def snapshot_dir(run: str | Path, step: int) -> Path:
 
 def is_snapshot(policy_dir: str | Path) -> bool:
     return Path(policy_dir).parent.name == SNAPSHOTS
+
+
+def eval_dir(base: str | Path, condition: str, probe: str = "none") -> Path:
+    """Where an evaluation of the policy at ``base`` (a run, or one of its snapshots) under
+    ``condition`` writes its log; probed ones apart, so they never pool with plain ones."""
+    base = Path(base) if probe == "none" else Path(base) / PROBES / probe
+    return base / "eval" / condition

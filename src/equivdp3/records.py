@@ -20,10 +20,11 @@ END_STAGES = (
 @dataclass
 class EpisodeRecord:
     """One evaluated episode. ``subgoals`` maps a subgoal name to the control step at which it
-    was first reached, or None if never reached (Task 1: sg1..sg4; Task 2: pick, place).
-    ``end_stage``: where the episode ended (one of ``END_STAGES``); None in logs written
-    before it was recorded. ``precision`` / ``device``: the planner's inference path and
-    torch device (None for scripted experts and older logs)."""
+        was first reached, or None if never reached (Task 1: sg1..sg4; Task 2: pick, place).
+        ``end_stage``: where the episode ended (one of ``END_STAGES``); None in logs written
+        before it was recorded. ``precision`` / ``device``: the planner's inference path and
+        torch device (None for scripted experts and older logs). ``probe``: the doctored cloud it
+    was fed (``eval.probes``), None for a plain evaluation."""
 
     episode: int
     seed: int
@@ -42,6 +43,7 @@ class EpisodeRecord:
     end_stage: str | None = None
     precision: str | None = None
     device: str | None = None
+    probe: str | None = None  # the perception probe (eval.probes) it ran under; None: plain
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)

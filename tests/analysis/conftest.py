@@ -7,11 +7,10 @@ from pathlib import Path
 
 import pytest
 
+from equivdp3.analysis.labels import SUBGOALS
 from equivdp3.io import atomic_write_json
-from equivdp3.layout import snapshot_dir
+from equivdp3.layout import PROBES, snapshot_dir
 from equivdp3.records import EpisodeRecord
-
-SUBGOALS = {"loco_manip": ("sg1", "sg2", "sg3", "sg4"), "pick_place": ("pick", "place")}
 
 
 class RunTree:
@@ -63,11 +62,13 @@ class RunTree:
         config: bool = True,
         snapshot: tuple[int, float] | None = None,
         failure_stage: str | None = None,
+        probe: str | None = None,
     ) -> Path:
         """Append ``trials`` records (the first ``successes`` succeed) to
         eval/<folder or condition>/episodes.jsonl, episode seeds offset by 10000 * eval_seed.
         ``snapshot`` = (step, train_s) writes them under the run's snapshots/step_<k>/ instead
-        (a learning-curve point); failed records carry ``failure_stage`` as end_stage."""
+        (a learning-curve point), ``probe`` under the run's probes/<probe>/ (a probed
+        evaluation); failed records carry ``failure_stage`` as end_stage."""
         d = self.run_dir(task, encoder, n_demo, seed)
         if config and encoder != "expert" and not (d / "config.json").exists():
             self.write_config(task, encoder, n_demo, seed, encoder_parameters)
@@ -75,6 +76,8 @@ class RunTree:
         if snapshot is not None:
             base = snapshot_dir(d, snapshot[0])
             atomic_write_json(base / "config.json", {"step": snapshot[0], "train_s": snapshot[1]})
+        if probe is not None:
+            base = base / PROBES / probe
         path = base / "eval" / (folder or condition) / "episodes.jsonl"
         path.parent.mkdir(parents=True, exist_ok=True)
         pid = policy_id or f"{task}/{encoder}/n{n_demo}/seed{seed}"
@@ -99,6 +102,7 @@ class RunTree:
                 chunk_latency_ms=list(latency_ms or []),
                 num_envs=num_envs,
                 end_stage="placed" if ok else failure_stage,
+                probe=probe,
             )
             lines.append(json.dumps(rec.to_json()) + "\n")
         with open(path, "a") as f:

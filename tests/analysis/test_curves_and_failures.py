@@ -45,3 +45,19 @@ def test_failure_taxonomy_counts_end_stages(tree, tmp_path):
     # columns: setting, policy, episodes, never lifted, dropped, held short, missed, held over, fell
     assert pointnet[3].strip() == "5" and pointnet[8].strip() == "3"
     assert blind[4].strip() == "2" and blind[8].strip() == ""
+
+
+def test_probed_evaluations_are_compared_with_the_plain_one_never_pooled(tree, tmp_path):
+    tree.add_eval("pick_place_wide", "equivdp3", 10, 42, "id", 45, 50)
+    tree.add_eval("pick_place_wide", "equivdp3", 10, 42, "id", 3, 50, probe="zero")
+    tree.add_eval("pick_place_wide", "equivdp3", 10, 42, "id", 44, 50, probe="freeze")
+    col = collect_runs(tree.root)
+    assert [(ev.successes, ev.trials) for ev in col.evaluations] == [(45, 50)]
+    assert sorted((p.probe, p.successes) for p in col.probes) == [("freeze", 44), ("zero", 3)]
+    text = build_report(tree.root, tmp_path / "r", figures=False).read_text()
+    section = text.split("## Perception probes")[1].split("\n## ")[0]
+    zero = next(line for line in section.splitlines() if "| zero |" in line)
+    assert "45/50 (90 %)" in zero and "3/50 (6 %)" in zero and "drops" in zero
+    freeze = next(line for line in section.splitlines() if "| freeze |" in line)
+    assert "| 1.000 |" in freeze and "no significant change" in freeze
+    assert "Task 2 wide ID" in zero

@@ -12,7 +12,8 @@ stay separate evaluations. An episode logged twice (same policy_id, condition, s
 episode index, e.g. a resumed evaluation that re-ran it) is counted once.
 
 Training snapshots (``RUN/snapshots/step_<k>/eval/...``, see ``equivdp3.layout``) are not
-cells: they are collected apart as learning-curve points (``Collection.curves``).
+cells: they are collected apart as learning-curve points (``Collection.curves``); so are
+probed evaluations (``RUN/probes/<probe>/eval/...``, ``Collection.probes``).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from typing import Any
 from equivdp3.analysis.exceptions import MalformedRun, RunsNotFound
 from equivdp3.analysis.labels import EXPERT
 from equivdp3.io import read_jsonl
-from equivdp3.layout import SNAPSHOTS
+from equivdp3.layout import PROBES, SNAPSHOTS
 from equivdp3.records import EpisodeRecord
 
 log = logging.getLogger(__name__)
@@ -90,6 +91,17 @@ class CurvePoint(_Tally):
 
 
 @dataclass
+class ProbePoint(_Tally):
+    """A run's final policy evaluated under a perception probe (``eval --probe``)."""
+
+    run: RunIdentity
+    policy_id: str
+    probe: str
+    condition: str
+    records: list[EpisodeRecord] = field(default_factory=list)
+
+
+@dataclass
 class Collection:
     """Everything discovered: pooled evaluations plus the problems met on the way."""
 
@@ -98,6 +110,7 @@ class Collection:
     warnings: list[str]
     files_read: int
     curves: list[CurvePoint] = field(default_factory=list)
+    probes: list[ProbePoint] = field(default_factory=list)
 
 
 def _load_config(path: Path) -> dict[str, Any]:
@@ -216,7 +229,7 @@ def collect_runs(root: str | Path, strict: bool = False) -> Collection:
     files = [
         p
         for p in sorted(root.glob("**/eval/*/episodes.jsonl"))
-        if SNAPSHOTS not in p.relative_to(root).parts
+        if not {SNAPSHOTS, PROBES} & set(p.relative_to(root).parts)
     ]
     warnings: list[str] = []
     pooled: dict[tuple, Evaluation] = {}
@@ -270,13 +283,13 @@ def collect_runs(root: str | Path, strict: bool = False) -> Collection:
             f"no usable eval/<condition>/episodes.jsonl under {root}{detail}; run the evaluation first"
         )
     _warn_ambiguous(evaluations, warnings)
-    curves = _collect_curves(root, warnings, strict)
     return Collection(
         root=root,
         evaluations=evaluations,
         warnings=warnings,
         files_read=len(files),
-        curves=curves,
+        curves=_collect_curves(root, warnings, strict),
+        probes=_collect_probes(root, warnings, strict),
     )
 
 
@@ -339,6 +352,35 @@ def _curve_point(
         condition=records[0].condition if records else path.parent.name,
         records=list(unique.values()),
     )
+
+
+def _collect_probes(root: Path, warnings: list[str], strict: bool) -> list[ProbePoint]:
+    """Probed evaluations of runs' final policies, ``RUN/probes/<probe>/eval/<cond>/``."""
+    points = []
+    for path in sorted(root.glob(f"**/{PROBES}/*/eval/*/episodes.jsonl")):
+        if SNAPSHOTS in path.relative_to(root).parts:
+            continue
+        probe, run_dir = path.parents[2].name, path.parents[4]
+        try:
+            identity = _identity(run_dir / "config.json", path, root)
+            if identity is None:
+                raise MalformedRun("a probed evaluation needs its run's config.json", path)
+            records = _read_records(path)
+            if {(r.task, r.probe) for r in records} != {(identity.task, probe)}:
+                raise MalformedRun(
+                    f"records are not all for task {identity.task!r} under probe {probe!r}", path
+                )
+        except MalformedRun as err:
+            if strict:
+                raise
+            warnings.append(f"skipped {path.relative_to(root)}: {err}")
+            continue
+        unique = {(r.seed, r.episode): r for r in records}
+        first = records[0]
+        points.append(
+            ProbePoint(identity, first.policy_id, probe, first.condition, list(unique.values()))
+        )
+    return points
 
 
 def _warn_ambiguous(evaluations: list[Evaluation], warnings: list[str]) -> None:

@@ -36,7 +36,7 @@ from equivdp3.analysis.labels import (
     task_title,
 )
 from equivdp3.analysis.results import Results, compute_results
-from equivdp3.analysis.stats import wilson_interval
+from equivdp3.analysis.stats import fisher_p, wilson_interval
 from equivdp3.analysis.tables import (
     cell_text,
     fmt,
@@ -598,6 +598,7 @@ def build_report(
         *_section_blind(res),
         *_section_subgoals(res),
         *_section_failures(res),
+        *_section_probes(res),
         *_section_curves(res, curve_figs, out),
         *_section_latency(res),
         *_section_lengths(res),
@@ -642,6 +643,57 @@ def _section_failures(res: Results) -> list[str]:
         return lines + ["No failed episodes.", ""]
     headers = ["setting", "policy", "episodes", *(s.replace("_", " ") for s in failed)]
     return lines + [markdown_table([*headers, "unrecorded"], rows)]
+
+
+PROBE_ALPHA = 0.05
+
+
+def _section_probes(res: Results) -> list[str]:
+    """Perception probes: a run's success with its cloud doctored next to its plain success."""
+    points = res.collection.probes
+    if not points:
+        return []
+    plain = {(e.run, e.policy_id, e.condition): e for e in res.collection.evaluations}
+    rows, unmatched = [], 0
+    for p in sorted(points, key=lambda p: (str(p.run), p.condition, p.probe)):
+        base = plain.get((p.run, p.policy_id, p.condition))
+        if base is None:
+            unmatched += 1
+            continue
+        pv = fisher_p(base.successes, base.trials, p.successes, p.trials)
+        if pv >= PROBE_ALPHA:
+            reading = "no significant change: the cloud's content was not needed"
+        elif p.success_pct < base.success_pct:
+            reading = "drops: the planner uses what the probe removed"
+        else:
+            reading = "rises"
+        rows.append(
+            [
+                f"{task_label(p.run.task)} {condition_label(p.condition)}",
+                f"{encoder_label(p.run.encoder)} n={p.run.n_demo} seed {p.run.seed}",
+                p.probe,
+                f"{base.successes}/{base.trials} ({base.success_pct:.0f} %)",
+                f"{p.successes}/{p.trials} ({p.success_pct:.0f} %)",
+                fmt_p(pv),
+                reading,
+            ]
+        )
+    lines = [
+        "## Perception probes",
+        "",
+        "Each trained planner evaluated with its cloud replaced (`eval --probe`): *zero*, all "
+        "zeros (the paper's blind input); *freeze*, the episode's first cloud throughout; "
+        "*swap*, the cloud of another scene with the robot mirrored into its pose; *shuffle*, "
+        "another scene at every planner call. Same seeded episodes as the plain evaluation; "
+        f"two-sided Fisher test against it, alpha {PROBE_ALPHA}.",
+        "",
+    ]
+    if rows:
+        headers = ["setting", "policy", "probe", "plain", "probed", "Fisher p", "reading"]
+        lines += [markdown_table(headers, rows)]
+    if unmatched:
+        lines += [f"{unmatched} probed evaluation(s) have no plain evaluation to compare with.", ""]
+    return lines
 
 
 def _section_curves(res: Results, figures: list[Path], out: Path) -> list[str]:

@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from equivdp3.eval.exceptions import EvalConfigError
+from equivdp3.eval.probes import PROBES
 from equivdp3.spec import CONDITIONS, TASKS
 
 RUNNERS = ("sync", "threaded")
@@ -33,6 +34,7 @@ class EvalConfig:
     progress: bool = True
     max_steps: int | None = None
     allow_mixed_precision: bool = False  # resume a log written with another precision/device
+    probe: str = "none"  # perception probe (eval.probes): the cloud the planner is fed
 
     def __post_init__(self) -> None:
         if not self.policy:
@@ -63,6 +65,13 @@ class EvalConfig:
             raise EvalConfigError(f"precision must be fp32, bf16 or auto, got {self.precision!r}")
         if self.policy == "expert" and self.task is None:
             raise EvalConfigError("--policy expert needs --task (pick_place or loco_manip)")
+        if self.probe not in PROBES:
+            raise EvalConfigError(f"probe must be one of {PROBES}, got {self.probe!r}")
+        if self.probe != "none" and self.policy == "expert":
+            raise EvalConfigError(
+                "--probe needs a trained planner: the scripted expert reads the simulator's "
+                "state, not the cloud"
+            )
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)

@@ -41,6 +41,7 @@ def _header(cfg: EvalConfig, target: Target, ident: LogIdentity) -> dict[str, An
         "max_steps": cfg.max_steps,
         "precision": ident.precision,
         "device": ident.device,
+        "probe": ident.probe,
         "seed_schedule": "numpy SeedSequence(seed, spawn_key=(episode,)): words (scene, planner)",
     }
 
@@ -73,6 +74,7 @@ def evaluate(cfg: EvalConfig) -> dict[str, Any]:
             precision=planned_precision(cfg, target),
             device=None if target.kind == "expert" else cfg.device,
             allow_mixed_precision=cfg.allow_mixed_precision,
+            probe=None if cfg.probe == "none" else cfg.probe,
         )
         log = EpisodeLog(out / LOG_NAME, ident)
         done = log.load()
@@ -91,6 +93,7 @@ def evaluate(cfg: EvalConfig) -> dict[str, Any]:
             video=cfg.video,
             video_dir=str(out / "videos"),
             threads=None,
+            probe=cfg.probe,
         )
         started = time.perf_counter()
         bar = _progress(cfg, total=cfg.episodes, initial=cfg.episodes - len(todo))
@@ -141,6 +144,7 @@ def is_complete(cfg: EvalConfig) -> bool:
         "episodes": cfg.episodes,
         "max_steps": cfg.max_steps,
         "runner": cfg.runner,
+        "probe": None if cfg.probe == "none" else cfg.probe,
     }
     if any(info.get(k) != v for k, v in want.items()):
         return False

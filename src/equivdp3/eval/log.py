@@ -33,6 +33,7 @@ class LogIdentity:
     precision: str | None = None  # the planner's resolved inference path (None: expert)
     device: str | None = None
     allow_mixed_precision: bool = False
+    probe: str | None = None
 
 
 class EpisodeLog:
@@ -58,7 +59,7 @@ class EpisodeLog:
         for line_no, raw in enumerate(read_jsonl(self.path), start=1):
             rec = EpisodeRecord.from_json(raw)
             where = f"{self.path} line {line_no} (episode {rec.episode})"
-            for field_name in ("policy_id", "task", "condition", "runner"):
+            for field_name in ("policy_id", "task", "condition", "runner", "probe"):
                 got, want = getattr(rec, field_name), getattr(ident, field_name)
                 if got != want:
                     raise RecordMismatch(

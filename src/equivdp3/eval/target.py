@@ -5,7 +5,8 @@ and a ``config.json`` naming its task; its evaluations default to ``<run>/eval/<
 A bare policy directory needs ``--task`` and ``--out`` unless it is a run's ``policy/``
 or one of its training snapshots (``<run>/snapshots/step_<k>/``, evaluated into
 ``<run>/snapshots/step_<k>/eval/<condition>/``: learning-curve points, which the report keeps
-apart from the run's final policy).
+apart from the run's final policy). A probed evaluation (``--probe``) writes into
+``.../probes/<probe>/eval/<condition>/`` instead (``layout.eval_dir``).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pathlib import Path
 from equivdp3.eval.config import EvalConfig
 from equivdp3.eval.exceptions import EvalConfigError, PolicyNotFound
 from equivdp3.eval.identity import expert_policy_id, policy_fingerprint, policy_id
-from equivdp3.layout import is_snapshot
+from equivdp3.layout import eval_dir, is_snapshot
 
 
 @dataclass(frozen=True)
@@ -76,8 +77,7 @@ def resolve(cfg: EvalConfig) -> Target:
     if cfg.out:
         out = Path(cfg.out)
     elif run_dir is not None:
-        base = policy_dir if is_snapshot(policy_dir) else run_dir
-        out = base / "eval" / cfg.condition
+        out = eval_dir(policy_dir if is_snapshot(policy_dir) else run_dir, cfg.condition, cfg.probe)
     else:
         raise EvalConfigError(f"{policy_dir} is not inside a run directory; pass --out")
     return Target(kind="planner", task=task, out=out, policy_dir=policy_dir, run_dir=run_dir)

@@ -42,6 +42,7 @@ class WorkerSpec:
     video: int = 0
     video_dir: str = "videos"
     threads: int | None = None  # torch intra-op threads in a parallel worker
+    probe: str = "none"  # eval.probes: the cloud the planner is fed
 
 
 class EpisodeWorker:
@@ -68,6 +69,11 @@ class EpisodeWorker:
             self.policy = DP3Planner.from_pretrained(
                 spec.policy_dir, device=spec.device, precision=spec.precision
             )
+            if spec.probe != "none":
+                from equivdp3.eval.probes import DONOR_PROBES, ProbedPolicy
+
+                donor = sim.make(spec.task, spec.condition) if spec.probe in DONOR_PROBES else None
+                self.policy = ProbedPolicy(self.policy, spec.probe, self.env, donor)
 
     def _seed_policy(self, planner_seed: int) -> None:
         """reset(seed=...) where the policy takes a seed (the planner re-seeds its DDIM noise
@@ -121,6 +127,7 @@ class EpisodeWorker:
             end_stage=result.end_stage,
             precision=getattr(self.policy, "precision", None),
             device=None if spec.kind == "expert" else spec.device,
+            probe=None if spec.probe == "none" else spec.probe,
         )
 
     def close(self) -> None:

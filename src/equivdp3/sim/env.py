@@ -423,6 +423,18 @@ class G1Env:
         out.update(self.task_privileged())
         return out
 
+    def mirror_robot(self, other: G1Env) -> None:
+        """Put this env's robot in ``other``'s configuration (joints, and the base when it
+        walks) and leave this scene's objects where they are: a cloud captured now shows the
+        robot as it is in ``other`` in front of this scene (the perception probes' donors)."""
+        d, o = self.data, other.data
+        d.qpos[self._qadr] = o.qpos[other._qadr]
+        if self._free_base:
+            d.qpos[self._base_qadr : self._base_qadr + 7] = o.qpos[
+                other._base_qadr : other._base_qadr + 7
+            ]
+        self._mj.mj_forward(self.model, d)
+
     def render(self, camera: str = OVERVIEW_CAMERA) -> np.ndarray:
         """An RGB frame (H, W, 3) uint8 from a scene camera (MUJOCO_GL=egl works headless)."""
         if self._renderer is None:
