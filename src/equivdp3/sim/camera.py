@@ -15,15 +15,12 @@ Pipeline of :meth:`EgocentricCamera.capture` (frames named as ``a_T_b`` maps b i
    ``p_world = o + depth * (world_R_camera v)`` is the unprojection.
 3. Optional depth noise: ``depth += N(0, sigma^2)`` from the caller's generator.
 4. Crop in the gravity-aligned frame g at the pelvis (origin at the pelvis, z up, x the
-   pelvis heading): ``p_g = g_R_world (p_world - world_p_pelvis)``, kept when inside
-   ``[crop_min, crop_max]``. Gravity alignment keeps the table plane out of the cloud even
-   while the pelvis tilts.
-5. ``points_pelvis = pelvis_R_world (p_world - world_p_pelvis)``.
-6. Farthest-point subsampling to exactly ``num_points`` (fpsample QuickFPS, fixed start
-   index, so the same scene gives the same cloud); fewer points are padded by repeating them,
-   none at all gives a fixed point ``fallback_distance`` in front of the camera (a finite
-   cloud, never NaN); both add a warning.
-7. The ``camera`` condition's perturbation, a global SIM(3) transform of the whole cloud,
+   pelvis heading), ``p_g = g_R_world (p_world - world_p_pelvis)``, and farthest-point
+   subsampling of ``points_pelvis = pelvis_R_world (p_world - world_p_pelvis)`` to exactly
+   ``num_points``: ``equivdp3.perception.crop_and_sample``, the code a real depth camera's
+   images go through too (none left gives copies of a point ``fallback_distance`` ahead of
+   the camera).
+5. The ``camera`` condition's perturbation, a global SIM(3) transform of the whole cloud,
    ``points_out = s (R points_pelvis + t)``: the cloud as seen in an unknown, perturbed
    camera frame with a depth-scale error.
 """
@@ -35,6 +32,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from equivdp3.perception.cloud import crop_and_sample
+from equivdp3.perception.depth import Intrinsics
 from equivdp3.sim.exceptions import CameraConfigError, CameraMountError
 
 # Unitree's G1 URDF (g1_29dof_rev_1_0): the D435 on torso_link, pitched 0.8308 rad down.
@@ -42,6 +41,9 @@ D435_MOUNT_POS = (0.0576, 0.0175, 0.4299)
 D435_MOUNT_RPY = (0.0, 0.8308, 0.0)
 D435_DEPTH_FOV_DEG = (87.0, 58.0)  # horizontal, vertical
 CULL_MARGIN = 1e-6  # metres: absorbs rounding in the huge bounding boxes of planes
+HEAD_CAMERA = "head_depth"  # the same camera as a MuJoCo camera, for rendering its depth
+# MuJoCo's camera frame (x right, y up, looking along -z) in the URDF camera link frame
+LINK_R_MJCAMERA = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
 @dataclass(frozen=True)
@@ -176,6 +178,29 @@ class CameraConfig:
 
     def with_perturbation(self, perturbation: CloudPerturbation | None) -> CameraConfig:
         return replace(self, perturbation=perturbation)
+
+    def intrinsics(self) -> Intrinsics:
+        """The ray grid as pinhole intrinsics: pixel (u, v) is the ray through its centre."""
+        return Intrinsics.from_fov(self.width, self.height, self.fov_deg)
+
+
+def add_head_camera(spec, config: CameraConfig) -> None:
+    """Add the head camera to a model spec as a MuJoCo camera (``HEAD_CAMERA``) on its mount,
+    with the ray grid's resolution and intrinsics, so MuJoCo's renderer sees what the rays
+    see pixel for pixel (``G1Env.render_depth``)."""
+    k = config.intrinsics()
+    mount_R_link = Rotation.from_euler("xyz", config.mount_rpy).as_matrix()
+    x, y, z, w = Rotation.from_matrix(mount_R_link @ LINK_R_MJCAMERA).as_quat()
+    size = 1e-3  # sensor metres per pixel: only the ratio to the focal length matters
+    spec.body(config.mount_body).add_camera(
+        name=HEAD_CAMERA,
+        pos=list(config.mount_pos),
+        quat=[w, x, y, z],
+        resolution=[k.width, k.height],
+        sensor_size=[k.width * size, k.height * size],
+        focal_pixel=[k.fx, k.fy],
+        principal_pixel=[0.0, 0.0],  # MuJoCo's is an offset from the image centre
+    )
 
 
 @dataclass
@@ -343,37 +368,16 @@ class EgocentricCamera:
         points_world = frame.world_p_camera + depth[hit, None] * frame.directions_world[hit]
 
         offset = points_world - world_p_pelvis
-        points_gravity = offset @ world_R_gravity  # rows: gravity_R_world @ offset
-        keep = np.all(
-            (points_gravity >= self._crop_min) & (points_gravity <= self._crop_max), axis=1
+        ahead_world = frame.world_p_camera + cfg.fallback_distance * frame.world_R_camera[:, 0]
+        cloud, warnings = crop_and_sample(
+            offset @ world_R_gravity,  # rows: gravity_R_world @ offset
+            offset @ world_R_pelvis,  # rows: pelvis_R_world @ offset
+            crop_min=cfg.crop_min,
+            crop_max=cfg.crop_max,
+            num_points=cfg.num_points,
+            fps_tree_height=cfg.fps_tree_height,
+            fallback_pelvis=(ahead_world - world_p_pelvis) @ world_R_pelvis,
         )
-        points_pelvis = offset[keep] @ world_R_pelvis  # rows: pelvis_R_world @ offset
-
-        warnings: list[str] = []
-        n, k = len(points_pelvis), cfg.num_points
-        if n == 0:
-            ahead_world = frame.world_p_camera + cfg.fallback_distance * frame.world_R_camera[:, 0]
-            ahead_pelvis = (ahead_world - world_p_pelvis) @ world_R_pelvis
-            cloud = np.repeat(ahead_pelvis[None], k, axis=0)
-            warnings.append(
-                f"camera: no point inside the crop box {cfg.crop_min}..{cfg.crop_max} "
-                f"({int(hit.sum())} of {hit.size} rays hit); returned {k} copies of the point "
-                f"{cfg.fallback_distance} m ahead of the camera"
-            )
-        elif n < k:
-            cloud = points_pelvis[np.resize(np.arange(n), k)]
-            warnings.append(
-                f"camera: only {n} points survived the crop; padded to {k} by repeating"
-            )
-        elif n == k:
-            cloud = points_pelvis
-        else:
-            import fpsample
-
-            idx = fpsample.bucket_fps_kdline_sampling(
-                points_pelvis, k, h=cfg.fps_tree_height, start_idx=0
-            )
-            cloud = points_pelvis[idx]
         if cfg.perturbation is not None:
             cloud = cfg.perturbation.apply(cloud)
         return np.ascontiguousarray(cloud, dtype=np.float32), warnings

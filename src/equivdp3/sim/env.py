@@ -30,8 +30,9 @@ from equivdp3.robot import g1
 from equivdp3.robot.ik import ArmIKConfig
 from equivdp3.robot.locomotion import trained_gains
 from equivdp3.sim import transforms as tf
+from equivdp3.sim.camera import HEAD_CAMERA, CameraConfig, add_head_camera
 from equivdp3.sim.conditions import ConditionConfig, EpisodeConditions, sample_conditions
-from equivdp3.sim.exceptions import CameraUnavailable, EpisodeNotStarted, InvalidConfig, SimError
+from equivdp3.sim.exceptions import EpisodeNotStarted, InvalidConfig, SimError
 from equivdp3.sim.scene import MAIN_LIGHT, OVERVIEW_CAMERA, ContactConfig
 from equivdp3.spec import COMMAND_DIM, PHYSICS_DT, STATE_DIM, SUBSTEPS, Command, State
 
@@ -165,6 +166,8 @@ class G1Env:
         self.leg_controller = leg_controller
         spec = build_robot_spec(fixed_base=config.fixed_base, contact=config.contact)
         self.build_scene(spec)
+        self._camera_config = CameraConfig(**config.camera_options)
+        add_head_camera(spec, self._camera_config)
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -206,9 +209,9 @@ class G1Env:
         self._q_inv = np.empty(4)
         self._q_tmp = np.empty(4)
         self._camera = None
-        self._camera_config = None
         self._camera_episode = None
         self._renderer = None
+        self._depth_renderer = None
         self._started = False
         self._done = False
         self.episode_conditions: EpisodeConditions | None = None
@@ -387,14 +390,8 @@ class G1Env:
         return np.asarray(points, dtype=np.float32), list(warnings)
 
     def _make_camera(self):
-        try:
-            from equivdp3.sim.camera import CameraConfig, EgocentricCamera
-        except ImportError as err:
-            raise CameraUnavailable(
-                f"equivdp3.sim.camera is not importable ({err}); step with capture_cloud=False "
-                "or install the camera module"
-            ) from err
-        self._camera_config = CameraConfig(**self.config.camera_options)
+        from equivdp3.sim.camera import EgocentricCamera
+
         return EgocentricCamera(self.model, self._camera_config)
 
     def _info(self, status: TaskStatus, clipped: int, warnings: list[str]) -> dict:
@@ -443,10 +440,31 @@ class G1Env:
         self._renderer.update_scene(self.data, camera=camera)
         return self._renderer.render()
 
+    def render_depth(self) -> np.ndarray:
+        """The head camera's depth image (H, W) float32 metres from MuJoCo's renderer (the
+        ray grid's pixels and the geom groups the rays see), 0 where nothing lies within
+        [min_range, max_range], as a RealSense reports no return. The cloud's ``camera``
+        perturbation and depth noise are not applied: this is the ideal sensor."""
+        cfg = self._camera_config
+        if self._depth_renderer is None:
+            self._depth_renderer = self._mj.Renderer(self.model, height=cfg.height, width=cfg.width)
+            self._depth_renderer.enable_depth_rendering()
+            self._depth_option = self._mj.MjvOption()
+            self._depth_option.geomgroup[:] = 0
+            self._depth_option.geomgroup[list(cfg.geomgroups)] = 1
+        self._depth_renderer.update_scene(
+            self.data, camera=HEAD_CAMERA, scene_option=self._depth_option
+        )
+        depth = np.asarray(self._depth_renderer.render(), dtype=np.float32)
+        depth[(depth < cfg.min_range) | (depth > cfg.max_range)] = 0.0
+        return depth
+
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        for name in ("_renderer", "_depth_renderer"):
+            renderer = getattr(self, name)
+            if renderer is not None:
+                renderer.close()
+                setattr(self, name, None)
 
     @property
     def control_dt(self) -> float:

@@ -21,10 +21,6 @@ class EpisodeNotStarted(SimError, RuntimeError):
     """``step`` was called before ``reset``."""
 
 
-class CameraUnavailable(SimError, ImportError):
-    """The point-cloud camera module (equivdp3.sim.camera) could not be imported."""
-
-
 class CameraConfigError(SimError, ValueError):
     """A camera configuration field out of its valid range."""
 
