@@ -70,7 +70,6 @@ def test_rendered_depth_gives_the_ray_cast_cloud():
     from scipy.spatial import cKDTree
 
     from equivdp3 import experts, sim
-    from equivdp3.sim import transforms as tf
     from equivdp3.sim.camera import EgocentricCamera
 
     env = sim.make("pick_place")
@@ -80,26 +79,22 @@ def test_rendered_depth_gives_the_ray_cast_cloud():
     for _ in range(40):
         obs, *_ = env.step(expert.select_action(obs))
     ray_cloud, _ = env.capture_cloud()
-    d = env.data
-    world_T_pelvis = tf.make_T(d.xpos[env._pelvis], d.xmat[env._pelvis].reshape(3, 3))
-    world_T_camera = env._camera.world_T_camera(d)
-    world_R_gravity = env._camera.world_R_gravity(d)
+    pelvis_T_camera, gravity_R_pelvis = env.head_camera_pose()
+    cfg = env.camera_config
     cloud, warnings = cloud_from_depth(
         env.render_depth(),
-        env._camera_config.intrinsics(),
-        tf.inv_T(world_T_pelvis) @ world_T_camera,
-        env._camera_config,
-        gravity_R_pelvis=world_R_gravity.T @ world_T_pelvis[:3, :3],
+        cfg.intrinsics(),
+        pelvis_T_camera,
+        cfg,
+        gravity_R_pelvis=gravity_R_pelvis,
     )
     assert not warnings
     d_ab = cKDTree(ray_cloud).query(cloud)[0]
     d_ba = cKDTree(cloud).query(ray_cloud)[0]
     chamfer = 0.5 * (d_ab.mean() + d_ba.mean())
     within_5mm = (np.concatenate([d_ab, d_ba]) < 0.005).mean()
-    every_ray = replace(
-        env._camera_config, num_points=env._camera_config.width * env._camera_config.height
-    )
-    dense, _ = EgocentricCamera(env.model, every_ray).capture(d, np.random.default_rng(0))
+    every_ray = replace(cfg, num_points=cfg.width * cfg.height)
+    dense, _ = EgocentricCamera(env.model, every_ray).capture(env.data, np.random.default_rng(0))
     on_surface = (cKDTree(np.unique(dense, axis=0)).query(cloud)[0] < 0.005).mean()
     print(
         f"symmetric Chamfer {chamfer * 1e3:.2f} mm, {100 * within_5mm:.1f} % within 5 mm; "

@@ -166,8 +166,8 @@ class G1Env:
         self.leg_controller = leg_controller
         spec = build_robot_spec(fixed_base=config.fixed_base, contact=config.contact)
         self.build_scene(spec)
-        self._camera_config = CameraConfig(**config.camera_options)
-        add_head_camera(spec, self._camera_config)
+        self.camera_config = CameraConfig(**config.camera_options)
+        add_head_camera(spec, self.camera_config)
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -382,7 +382,7 @@ class G1Env:
         if self._camera is None:
             self._camera = self._make_camera()
         if self._camera_episode is not self.episode_conditions:  # the episode's extrinsics
-            self._camera.config = self._camera_config.with_perturbation(
+            self._camera.config = self.camera_config.with_perturbation(
                 self.episode_conditions.camera
             )
             self._camera_episode = self.episode_conditions
@@ -392,7 +392,7 @@ class G1Env:
     def _make_camera(self):
         from equivdp3.sim.camera import EgocentricCamera
 
-        return EgocentricCamera(self.model, self._camera_config)
+        return EgocentricCamera(self.model, self.camera_config)
 
     def _info(self, status: TaskStatus, clipped: int, warnings: list[str]) -> dict:
         return {
@@ -440,12 +440,24 @@ class G1Env:
         self._renderer.update_scene(self.data, camera=camera)
         return self._renderer.render()
 
+    def head_camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(pelvis_T_camera, gravity_R_pelvis)`` now: the head camera's link frame in the
+        pelvis frame and the pelvis's tilt, what a real robot reads from its waist kinematics
+        and its IMU to turn a depth image into the cloud (``perception.cloud_from_depth``)."""
+        if self._camera is None:
+            self._camera = self._make_camera()
+        d = self.data
+        world_T_pelvis = _body_T(d, self._pelvis)
+        world_T_camera = self._camera.world_T_camera(d)
+        world_R_gravity = self._camera.world_R_gravity(d)
+        return tf.inv_T(world_T_pelvis) @ world_T_camera, world_R_gravity.T @ world_T_pelvis[:3, :3]
+
     def render_depth(self) -> np.ndarray:
         """The head camera's depth image (H, W) float32 metres from MuJoCo's renderer (the
         ray grid's pixels and the geom groups the rays see), 0 where nothing lies within
         [min_range, max_range], as a RealSense reports no return. The cloud's ``camera``
         perturbation and depth noise are not applied: this is the ideal sensor."""
-        cfg = self._camera_config
+        cfg = self.camera_config
         if self._depth_renderer is None:
             self._depth_renderer = self._mj.Renderer(self.model, height=cfg.height, width=cfg.width)
             self._depth_renderer.enable_depth_rendering()
