@@ -270,3 +270,36 @@ def test_bad_perturbation_and_mount_are_rejected(table_scene):
     model, _ = table_scene
     with pytest.raises(CameraMountError, match="head_link"):
         EgocentricCamera(model, CameraConfig(mount_body="head_link"))
+
+
+def test_realsense_imperfections_grow_with_range_and_leave_holes(table_scene):
+    """Noise std ~ a + b z^2, the dropout share of holes, and holes beside depth edges."""
+    model, data = table_scene
+    clean = EgocentricCamera(model).cast(data)
+    quad = EgocentricCamera(model, CameraConfig(depth_noise_quadratic=0.02))
+    frame = quad.cast(data, np.random.default_rng(0))
+    both = np.isfinite(clean.depth) & np.isfinite(frame.depth)
+    z, err = clean.depth[both], (frame.depth - clean.depth)[both]
+    for lo, hi in ((0.3, 0.7), (1.2, 2.0)):
+        band = (z > lo) & (z < hi)
+        assert band.sum() > 200
+        expected = 0.02 * np.sqrt(np.mean(z[band] ** 4))
+        assert abs(err[band].std() / expected - 1) < 0.15, (lo, hi)
+    holey = EgocentricCamera(model, CameraConfig(dropout=0.2))
+    holes = holey.cast(data, np.random.default_rng(1))
+    lost = np.isfinite(clean.depth) & ~np.isfinite(holes.depth)
+    assert abs(lost.sum() / np.isfinite(clean.depth).sum() - 0.2) < 0.03
+    edges = EgocentricCamera(model, CameraConfig(edge_holes=0.05)).cast(data)
+    jumps = np.abs(np.diff(np.where(np.isfinite(clean.depth), clean.depth, 99), axis=1)) > 0.05
+    shadow = np.isfinite(clean.depth) & ~np.isfinite(edges.depth)
+    assert shadow.any() and shadow.sum() <= jumps.sum()  # one lost pixel per jump at most
+    beside = np.zeros_like(shadow)
+    beside[:, 1:] |= jumps
+    beside[:, :-1] |= jumps
+    assert not (shadow & ~beside).any()  # holes only beside a jump
+    with pytest.raises(CameraConfigError, match="rng"):
+        holey.cast(data, None)
+    realsense, _ = EgocentricCamera(model, CameraConfig.preset("realsense")).capture(
+        data, np.random.default_rng(2)
+    )
+    assert realsense.shape == (1024, 3) and np.isfinite(realsense).all()

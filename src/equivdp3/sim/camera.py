@@ -13,7 +13,12 @@ Pipeline of :meth:`EgocentricCamera.capture` (frames named as ``a_T_b`` maps b i
    u, w in (-1, 1) at the pixel centres. Because v has a unit x component, the distance
    ``mj_multiRay`` returns (a multiple of v) is the depth along the optical axis, so
    ``p_world = o + depth * (world_R_camera v)`` is the unprojection.
-3. Optional depth noise: ``depth += N(0, sigma^2)`` from the caller's generator.
+3. Optional sensor imperfections, drawn from the caller's generator (all off by default;
+   the ``realsense`` preset turns them on): depth noise ``N(0, sigma(z)^2)`` with
+   ``sigma(z) = depth_noise_std + depth_noise_quadratic z^2`` (a stereo camera's error grows
+   with the square of the range), random holes (``dropout``, the share of pixels returning
+   nothing) and edge holes (the farther pixel of each horizontal depth jump above
+   ``edge_holes`` metres returns nothing, as the stereo shadow beside an occluding edge).
 4. Crop in the gravity-aligned frame g at the pelvis (origin at the pelvis, z up, x the
    pelvis heading), ``p_g = g_R_world (p_world - world_p_pelvis)``, and farthest-point
    subsampling of ``points_pelvis = pelvis_R_world (p_world - world_p_pelvis)`` to exactly
@@ -106,7 +111,7 @@ class CameraConfig:
     (floor, table top, legs, far furniture). This changes no cropped point: a ray reaches a
     point inside the crop along a segment from the camera, which lies inside the convex hull
     of the camera and the crop box, where a hidden geom has no surface. It is skipped while
-    depth noise is on (noise could move a hidden surface's point into the crop).
+    depth noise or edge holes are on (``EgocentricCamera.cullable``).
     """
 
     mount_body: str = "torso_link"
@@ -123,6 +128,9 @@ class CameraConfig:
     num_points: int = 1024
     geomgroups: tuple[int, ...] = (0, 3)
     depth_noise_std: float = 0.0
+    depth_noise_quadratic: float = 0.0  # noise std grows by this many metres per m^2 of range
+    dropout: float = 0.0  # share of pixels that return nothing
+    edge_holes: float = 0.0  # metres: depth jumps above this lose their farther pixel (0: off)
     fps_tree_height: int = 5
     fallback_distance: float = 0.5
     cull_outside_view: bool = True
@@ -151,8 +159,11 @@ class CameraConfig:
             raise bad("geomgroups", "a non-empty tuple of MuJoCo geom groups in 0..5")
         if len(set(self.geomgroups)) == 6:
             raise bad("geomgroups", "at most 5 of the 6 groups (one stays free for culling)")
-        if not self.depth_noise_std >= 0:
-            raise bad("depth_noise_std", "a float >= 0")
+        for name in ("depth_noise_std", "depth_noise_quadratic", "edge_holes"):
+            if not getattr(self, name) >= 0:
+                raise bad(name, "a float >= 0")
+        if not 0 <= self.dropout < 1:
+            raise bad("dropout", "a share in [0, 1)")
         if not 1 <= self.fps_tree_height <= 12:
             raise bad("fps_tree_height", "an int in 1..12 (fpsample KD-tree height)")
         if not self.fallback_distance > 0:
@@ -164,11 +175,20 @@ class CameraConfig:
     def preset(cls, name: str, **overrides) -> CameraConfig:
         """``d435`` (106 x 80 rays, collision geoms), ``fast`` (80 x 60, the smallest grid that
         still gives 1024 distinct points at the pre-grasp pose), ``visual`` (106 x 80 against
-        the robot's visual meshes, about 7x slower)."""
+        the robot's visual meshes, about 7x slower), ``realsense`` (d435 with a D435's
+        imperfections, approximately: 1.2 mm + 4.7 mm/m^2 z^2 of noise, i.e. RMS subpixel
+        0.08 over fx 337 px and a 50 mm baseline, 1 % random holes and edge holes at jumps
+        of 4 cm)."""
         presets = {
             "d435": {},
             "fast": {"width": 80, "height": 60},
             "visual": {"geomgroups": (0, 1)},
+            "realsense": {
+                "depth_noise_std": 0.0012,
+                "depth_noise_quadratic": 0.0047,
+                "dropout": 0.01,
+                "edge_holes": 0.04,
+            },
         }
         if name not in presets:
             raise CameraConfigError(
@@ -248,6 +268,21 @@ class EgocentricCamera:
         self._crop_min = np.asarray(cfg.crop_min)
         self._crop_max = np.asarray(cfg.crop_max)
 
+    @property
+    def noisy(self) -> bool:
+        return self.config.depth_noise_std > 0 or self.config.depth_noise_quadratic > 0
+
+    @property
+    def imperfect(self) -> bool:
+        """Some imperfection that draws from the caller's generator."""
+        return self.noisy or self.config.dropout > 0
+
+    @property
+    def cullable(self) -> bool:
+        """Culling changes no cropped point: unless noise could move a hidden surface's point
+        into the crop, or a hidden background would change the depth jumps of edge holes."""
+        return self.config.cull_outside_view and not self.noisy and self.config.edge_holes == 0
+
     @staticmethod
     def _ray_directions(cfg: CameraConfig) -> np.ndarray:
         """(H*W, 3) pinhole rays, row-major from the top-left pixel, unit x component."""
@@ -311,13 +346,27 @@ class EgocentricCamera:
             if hidden is not None and len(hidden):
                 self.model.geom_group[hidden] = saved
         depth = self._dist.copy()
-        if cfg.depth_noise_std > 0:
+        hit = self._geom_id >= 0
+        if cfg.edge_holes > 0:  # before the noise: the jumps are the scene's, not the noise's
+            grid = np.where(hit, depth, np.inf).reshape(cfg.height, cfg.width)
+            jump = np.abs(np.diff(grid, axis=1)) > cfg.edge_holes  # inf - finite counts too
+            far_right = grid[:, 1:] > grid[:, :-1]
+            shadow = np.zeros_like(grid, dtype=bool)
+            shadow[:, 1:] |= jump & far_right
+            shadow[:, :-1] |= jump & ~far_right
+            hit &= ~shadow.reshape(-1)
+        if self.imperfect:
             if rng is None:
                 raise CameraConfigError(
-                    "depth_noise_std > 0 needs an rng (np.random.Generator) for reproducible noise"
+                    "depth noise and dropout need an rng (np.random.Generator), for "
+                    "reproducible clouds"
                 )
-            depth += rng.normal(0.0, cfg.depth_noise_std, size=n)
-        hit = (self._geom_id >= 0) & (depth >= cfg.min_range) & (depth <= cfg.max_range)
+            if cfg.depth_noise_std > 0 or cfg.depth_noise_quadratic > 0:
+                sigma = cfg.depth_noise_std + cfg.depth_noise_quadratic * np.square(depth)
+                depth += rng.normal(0.0, 1.0, size=n) * sigma
+            if cfg.dropout > 0:
+                hit &= rng.random(n) >= cfg.dropout
+        hit &= (depth >= cfg.min_range) & (depth <= cfg.max_range)
         depth[~hit] = np.inf
         return DepthFrame(
             depth=depth.reshape(cfg.height, cfg.width),
@@ -360,7 +409,7 @@ class EgocentricCamera:
         world_p_pelvis = data.xpos[self._base_id]
         world_R_gravity = self.world_R_gravity(data)
         hidden = None
-        if cfg.cull_outside_view and cfg.depth_noise_std == 0:
+        if self.cullable:
             hidden = self.geoms_outside_view(data, world_p_pelvis, world_R_gravity)
         frame = self.cast(data, rng, hidden=hidden)
         depth = frame.depth.reshape(-1)
