@@ -9,7 +9,9 @@ import pytest
 from equivdp3.eval.probes import ProbedPolicy, donor_seed
 from equivdp3.sim.runners import run_sync
 
-sim = pytest.importorskip("equivdp3.sim")
+pytest.importorskip("mujoco")
+from equivdp3 import sim  # noqa: E402
+
 STEPS = 24  # three planner calls
 
 

@@ -6,8 +6,11 @@ import pytest
 from equivdp3.sim import transforms as tf
 from equivdp3.spec import COMMAND_DIM
 
-sim = pytest.importorskip("equivdp3.sim")
-experts = pytest.importorskip("equivdp3.experts")
+pytest.importorskip("mujoco")
+from equivdp3 import (
+    experts,  # noqa: E402
+    sim,  # noqa: E402
+)
 
 
 @pytest.fixture(scope="module")

@@ -3,8 +3,11 @@
 import numpy as np
 import pytest
 
-sim = pytest.importorskip("equivdp3.sim")
-experts = pytest.importorskip("equivdp3.experts")
+pytest.importorskip("mujoco")
+from equivdp3 import (
+    experts,  # noqa: E402
+    sim,  # noqa: E402
+)
 
 
 def test_record_one_episode_and_resume(tmp_path):

@@ -6,7 +6,8 @@ import pytest
 from equivdp3.robot import g1
 from equivdp3.sim import transforms as tf
 
-ik_mod = pytest.importorskip("equivdp3.robot.ik")
+pytest.importorskip("pink")
+from equivdp3.robot import ik as ik_mod  # noqa: E402
 
 
 @pytest.fixture(scope="module")

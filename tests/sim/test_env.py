@@ -6,7 +6,8 @@ import pytest
 from equivdp3.sim.exceptions import EpisodeNotStarted, UnknownCondition, UnknownTask
 from equivdp3.spec import COMMAND_DIM, STATE_DIM, Command, State
 
-sim = pytest.importorskip("equivdp3.sim")
+pytest.importorskip("mujoco")
+from equivdp3 import sim  # noqa: E402
 
 
 @pytest.fixture(scope="module")

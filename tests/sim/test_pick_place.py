@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-sim = pytest.importorskip("equivdp3.sim")
+pytest.importorskip("mujoco")
+from equivdp3 import sim  # noqa: E402
 
 
 @pytest.fixture(scope="module")
