@@ -7,10 +7,10 @@ chunk difference), and training throughput at the preset's batch size.
     .venv/bin/python benchmarks/planner.py --device cuda --fast bf16 --compile
 
 Judged against the paper's real-time budget (160 ms per chunk = 8 steps at 50 Hz), its GPU
-figure (52.2 ms, EquivDP3) and DP3's own code on this CPU (facts.md section 2: 1.26-1.45 s
-per paper-size chunk, 4.8 training samples/s at batch 32). Speed is measured here, never
-asserted in tests. The untrained planners' normalisers are fitted to [-1, 1], so chunk
-differences are in normalised units (commands span [-1, 1]).
+figure (52.2 ms, EquivDP3) and DP3's own code on this CPU (docs/reference.md, "DP3 reference
+speed on CPU": 1.26-1.45 s per paper-size chunk, 4.8 training samples/s at batch 32). Speed
+is measured here, never asserted in tests. The untrained planners' normalisers are fitted to
+[-1, 1], so chunk differences are in normalised units (commands span [-1, 1]).
 """
 
 from __future__ import annotations

@@ -72,7 +72,10 @@ def test_unreachable_and_nan_targets_stay_finite(ik):
 
 
 def test_direct_backend_matches_pink():
-    """The directly assembled QP gives pink's step (facts.md 10: keep pink as the reference)."""
+    """The directly assembled QP gives pink's step.
+
+    Pink stays the reference (docs/reference.md, "Simulation speed").
+    """
     pink_ik = ik_mod.ArmIK()
     direct = ik_mod.ArmIK(ik_mod.ArmIKConfig(backend="direct"))
     rng = np.random.default_rng(2)

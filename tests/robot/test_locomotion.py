@@ -100,7 +100,10 @@ def test_commands_clipped_to_policy_range(policy):
 
 
 def test_stands_walks_turns_and_sidesteps(policy):
-    """Measured recipe (facts.md 4): no fall; vx 0.5 -> ~0.4 m/s, yaw ~95 %, sideways ~55 %."""
+    """Measured recipe: no fall; vx 0.5 -> ~0.4 m/s, yaw ~95 %, sideways ~55 %.
+
+    See docs/reference.md, "Locomotion policy, measured behaviour".
+    """
     model = _model()
     data = mujoco.MjData(model)
     ctl = LocomotionController(

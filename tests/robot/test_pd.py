@@ -22,7 +22,8 @@ def test_pd_law_and_effort_clip():
 def test_trained_gains_come_from_the_onnx_metadata_in_joint_order():
     kp, kd = trained_gains()
     assert kp.shape == kd.shape == (29,)
-    # hip pitch and knee of the left leg, as the policy's metadata lists them (facts.md 4)
+    # hip pitch and knee of the left leg, as the policy's metadata lists them
+    # (docs/reference.md, "Locomotion policy contract")
     assert kp[g1.JOINTS.index("left_hip_pitch_joint")] == pytest.approx(40.179, abs=1e-3)
     assert kp[g1.JOINTS.index("left_knee_joint")] == pytest.approx(99.098, abs=1e-3)
     assert kd[g1.JOINTS.index("right_wrist_yaw_joint")] == pytest.approx(1.068, abs=1e-3)

@@ -1,4 +1,4 @@
-"""The paper's published numbers, transcribed as data (shared/seed/000_..., the EquivDP3 paper).
+"""The paper's published numbers (the EquivDP3 paper), transcribed as data.
 
 Used only to set our measured numbers beside the paper's; nothing here enters a computation of
 our own results. Percentages; each main-table entry is (p, h) with h the 95% Wilson
@@ -81,8 +81,8 @@ MAIN_RESULTS: dict[tuple[str, str, int, str], tuple[float, float]] = {
 #: Episodes per main-table cell, as the caption states: 63 x 100, 6 x 150, 9 x 200, 2 x 300.
 MAIN_RESULTS_EPISODE_COUNTS: dict[int, int] = {100: 63, 150: 6, 200: 9, 300: 2}
 
-# The regime table after Table main-results (and facts.md section 1, "headline"): unweighted
-# mean of each encoder's 8 cells (2 tasks x ID/OOD x 2 budgets).
+# The regime table after Table main-results (and docs/reference.md, "Paper headline numbers"):
+# unweighted mean of each encoder's 8 cells (2 tasks x ID/OOD x 2 budgets).
 LOW_DATA_AGGREGATE: dict[str, float] = {
     "equivdp3": 67.1,
     "pointnet_aug": 52.4,

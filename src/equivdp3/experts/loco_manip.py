@@ -1,7 +1,8 @@
 """Scripted privileged expert for Task 1 (walk to the shelf, squeeze, lift, turn, carry, place).
 
 Built, like the Task 2 expert, from object-centric segments that MimicGen can re-target
-(``T_obj_now @ inv(T_obj_src) @ T_target_src``, facts.md 3), plus navigation segments:
+(``T_obj_now @ inv(T_obj_src) @ T_target_src``, docs/reference.md, "MimicGen re-targeting"),
+plus navigation segments:
 
     approach  ready     pelvis       wrists to a walking pose beside the body
               approach  box_upright  pelvis stance 0.45 m behind the box, facing it
@@ -19,11 +20,11 @@ Built, like the Task 2 expert, from object-centric segments that MimicGen can re
 A navigation segment's goal is a planar pose in an object frame, so re-targeting it to a
 transformed pre-grasp stance is the same composition as for wrist targets. Navigation is
 closed-loop on the privileged pelvis pose (the policy under-shoots turns by about 10 % and
-forward speed by about 20 %, facts.md 8): far from the goal it turns to the bearing (holding
-the spot where the turn began: turning in place, the gait drifts) and walks forward, near it
-it corrects x, y and heading together, and inside the tolerance it commands zero (the gait
-clock stops and the pelvis stops swaying) and checks the pose again once standing. Hands stay
-open (entries 0-1 = 0), as in the paper's Task 1.
+forward speed by about 20 %, docs/reference.md, "Carrying while walking"): far from the goal it
+turns to the bearing (holding the spot where the turn began: turning in place, the gait
+drifts) and walks forward, near it it corrects x, y and heading together, and inside the
+tolerance it commands zero (the gait clock stops and the pelvis stops swaying) and checks the
+pose again once standing. Hands stay open (entries 0-1 = 0), as in the paper's Task 1.
 
 Policy contract (docs/architecture.md) through ``SegmentExpert``; closed-loop, one command per
 step by default; reads ``env.privileged()``.
@@ -95,7 +96,8 @@ class LocoManipExpertConfig:
     """Grasp geometry, navigation gains and tolerances (metres, radians, control steps)."""
 
     pre: float = 0.04  # palms this far outside the box faces before squeezing
-    squeeze: float = 0.03  # squeeze targets this far inside the faces (facts.md 7: ~25 N)
+    # squeeze targets this far inside the faces (~25 N; docs/reference.md, "Palm friction grasp")
+    squeeze: float = 0.03
     stance_far: float = 0.45  # pelvis behind the box centre before engaging
     stance_grasp: float = 0.30
     ready: tuple[float, float, float] = (0.12, 0.30, 0.12)  # left wrist, pelvis frame, walking

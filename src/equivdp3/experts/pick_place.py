@@ -13,9 +13,10 @@ at its floor's top centre; the hand capsule's centre sits 0.075 m ahead of the w
               release bin   y = +-(w/2 + r + open)                  (hands open)
               retreat bin   released targets raised by ``retreat``
 
-The squeeze 3 cm inside each face follows the measured recipe (facts.md section 7: about
-25 N per palm; a 1 cm squeeze drops the box); the pre-grasp is 3 cm outside (4 cm in facts.md)
-to stay inside the arms' reach. Only the left palm passes over the box: it starts above it.
+The squeeze 3 cm inside each face follows the measured recipe (docs/reference.md, "Palm
+friction grasp": about 25 N per palm; a 1 cm squeeze drops the box); the pre-grasp is 3 cm
+outside (4 cm in that recipe) to stay inside the arms' reach. Only the left palm passes over
+the box: it starts above it.
 """
 
 from __future__ import annotations

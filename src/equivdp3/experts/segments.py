@@ -6,7 +6,7 @@ from the previous targets and how long to hold. The object frame is read from th
 privileged state when the segment starts, so the same segment list re-targets itself to any
 object pose. That is the representation MimicGen needs: a source demo's wrist targets per
 subtask are ``frame_T_wrist``, re-targeted as ``world_T_frame_now @ frame_T_wrist``
-(facts.md section 3).
+(docs/reference.md, "MimicGen re-targeting").
 
 Interpolation from targets A to B over n steps, at step k = 1..n with s = k / n smoothed by
 ``s' = 3 s^2 - 2 s^3`` (zero velocity at both ends): position ``(1 - s') p_A + s' p_B``,

@@ -2,9 +2,9 @@
 
 Wrist targets transform rigidly with an object, but a walk does not: the source's base
 velocities only reproduce its path from its own start pose, through a locomotion policy that
-under-shoots speed and turns (facts.md 8), so replayed open-loop they end anywhere. What a
-navigation segment *achieves* is a stance relative to an object, and that is what is
-re-targeted (docs/mimicgen.md):
+under-shoots speed and turns (docs/reference.md, "Carrying while walking"), so replayed
+open-loop they end anywhere. What a navigation segment *achieves* is a stance relative to an
+object, and that is what is re-targeted (docs/mimicgen.md):
 
     moved = pelvis:  frame_T_goal = inv(P(world_T_obj_src)) @ P(world_T_pelvis_src[end])
     moved = box:     frame_T_goal = inv(P(world_T_obj_src)) @ P(world_T_box_src[end])

@@ -14,8 +14,8 @@ from pathlib import Path
 
 from equivdp3.robot.exceptions import SETUP_HINT, RobotAssetsMissing
 
-# Effort limits the locomotion policy was trained with (facts.md section 4). The MJCF's motors
-# cap hip roll at 88 Nm; training used 139 Nm.
+# Effort limits the locomotion policy was trained with (docs/reference.md, "Locomotion policy
+# contract"). The MJCF's motors cap hip roll at 88 Nm; training used 139 Nm.
 TRAINED_EFFORT_LIMITS = {"hip_roll": 139.0}
 
 

@@ -1,9 +1,11 @@
 """Unitree G1 29-DoF constants: joint order, default pose, effort limits, arm servo settings.
 
-The joint order is the locomotion policy's ``dof_names`` (facts.md section 4): left leg 6,
-right leg 6, waist yaw/roll/pitch, left arm 7, right arm 7. The joint PD gains are the
-policy's, read from its ONNX metadata (``robot.locomotion.trained_gains``); the arm servo gains are the measured recipe of
-facts.md sections 7-8 (implicit position servos, kp 100 / kv 3, wrist pitch and yaw 60 / 2).
+The joint order is the locomotion policy's ``dof_names`` (docs/reference.md, "Locomotion
+policy contract"): left leg 6, right leg 6, waist yaw/roll/pitch, left arm 7, right arm 7. The
+joint PD gains are the policy's, read from its ONNX metadata
+(``robot.locomotion.trained_gains``); the arm servo gains are the measured recipe of
+docs/reference.md, "Palm friction grasp" and "Carrying while walking" (implicit position
+servos, kp 100 / kv 3, wrist pitch and yaw 60 / 2).
 """
 
 from __future__ import annotations
@@ -55,12 +57,13 @@ DEFAULT_POSE = np.array(
     dtype=np.float64,
 )
 
-# Effort limits as trained (facts.md section 4), in JOINTS order.
+# Effort limits as trained (docs/reference.md, "Locomotion policy contract"), in JOINTS order.
 _EFFORT_LEG = (88.0, 139.0, 88.0, 139.0, 50.0, 50.0)
 _EFFORT_ARM = (25.0, 25.0, 25.0, 25.0, 25.0, 5.0, 5.0)
 EFFORT_LIMITS = np.array(_EFFORT_LEG * 2 + (88.0, 50.0, 50.0) + _EFFORT_ARM * 2)
 
-# Arm position servos (facts.md 7-8): (kp, kv) per arm joint, in ARM_JOINT_NAMES order.
+# Arm position servos (docs/reference.md, "Palm friction grasp" and "Carrying while walking"):
+# (kp, kv) per arm joint, in ARM_JOINT_NAMES order.
 ARM_SERVO_KP = (100.0, 100.0, 100.0, 100.0, 100.0, 60.0, 60.0)
 ARM_SERVO_KV = (3.0, 3.0, 3.0, 3.0, 3.0, 2.0, 2.0)
 

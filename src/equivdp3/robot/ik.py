@@ -35,8 +35,8 @@ class ArmIKConfig:
     lm_damping: float = 1e-6
     config_limit_gain: float = 0.5  # pink's ConfigurationLimit default
     # "pink": pink.solve_ik (the reference). "direct": the same QP assembled here with
-    # pinocchio and solved by DAQP without pink's per-call set-up (facts.md 10); a test
-    # checks both give the same step.
+    # pinocchio and solved by DAQP without pink's per-call set-up (docs/reference.md,
+    # "Simulation speed"); a test checks both give the same step.
     backend: str = "pink"
 
     def __post_init__(self) -> None:

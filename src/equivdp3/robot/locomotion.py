@@ -1,7 +1,8 @@
 """The frozen RL locomotion policy driving the G1's legs and waist in MuJoCo.
 
 The policy is an ONNX actor (``holosoma-inference``, PPO or FastSAC) trained in simulation; it is
-queried at 50 Hz and never trained here. Its contract (facts.md sections 4 and 8):
+queried at 50 Hz and never trained here. Its contract (docs/reference.md, "Locomotion policy
+contract" and "Carrying while walking"):
 
 * observation ``actor_obs`` [1, 100], terms in alphabetical order::
 
@@ -15,11 +16,12 @@ queried at 50 Hz and never trained here. Its contract (facts.md sections 4 and 8
 * action: ``q_target = q_default + 0.25 a`` for the 29 joints in ``dof_names`` order, tracked by
   ``tau = kp (q_target - q) - kd qd`` at 200 Hz, clipped to the effort limits.
 
-Loco-manipulation changes two things (facts.md section 8): the arms belong to the IK and their
-servos, so the policy is fed the *default* arm joint values (q - q_default = 0, qd = 0) instead of
-the real ones (the real ones make it drift while standing and under-walk); and only the legs and
-waist receive the policy's torques. Gains, joint names and command ranges are read from the ONNX
-metadata; the default posture is not in the metadata and comes from the training configuration.
+Loco-manipulation changes two things (docs/reference.md, "Carrying while walking"): the arms
+belong to the IK and their servos, so the policy is fed the *default* arm joint values
+(q - q_default = 0, qd = 0) instead of the real ones (the real ones make it drift while standing
+and under-walk); and only the legs and waist receive the policy's torques. Gains, joint names
+and command ranges are read from the ONNX metadata; the default posture is not in the metadata
+and comes from the training configuration.
 """
 
 from __future__ import annotations
@@ -39,7 +41,8 @@ from equivdp3.spec import CONTROL_HZ, PHYSICS_DT, SUBSTEPS
 OBS_DIM = 100
 NUM_DOF = 29
 
-# Default posture the policy was trained around (facts.md section 4), by joint-name suffix.
+# Default posture the policy was trained around (docs/reference.md, "Locomotion policy
+# contract"), by joint-name suffix.
 DEFAULT_JOINT_POS = {
     "hip_pitch_joint": -0.312,
     "hip_roll_joint": 0.0,
@@ -188,7 +191,8 @@ class LocomotionConfig:
     ``torque_joints``: "legs_waist" (loco-manipulation: an arm controller owns the arms) or
     "all" (the policy's native set-up: its arm outputs are tracked by the same torque PD).
     ``arm_observation``: "default" feeds the policy the trained default arm posture (needed when
-    the arms do something else, facts.md 8), "measured" the real arm joints.
+    the arms do something else; docs/reference.md, "Carrying while walking"), "measured" the
+    real arm joints.
     ``torso_limits``: |roll|, |pitch|, |yaw| (rad) allowed for the torso command, which offsets
     the waist targets; (0, 0, 0) ignores the torso command.
     """
@@ -320,7 +324,7 @@ class LocomotionController:
 
     # ------------------------------------------------------------------ binding
     def _bind(self, model) -> None:
-        """Index arrays for this model, computed once (facts.md 10)."""
+        """Index arrays for this model, computed once (docs/reference.md, "Simulation speed")."""
         import mujoco
 
         from equivdp3.robot.pd import JointPD

@@ -4,7 +4,8 @@
 
 Run at the physics rate (200 Hz) on the legs and the waist with the locomotion policy's
 gains. The arms are not driven here: they are MuJoCo position servos (implicit damping,
-see sim/scene.py), because explicit arm PD saturates the hand-box friction (facts.md 8).
+see sim/scene.py), because explicit arm PD saturates the hand-box friction
+(docs/reference.md, "Carrying while walking").
 """
 
 from __future__ import annotations

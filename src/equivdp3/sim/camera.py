@@ -2,8 +2,9 @@
 
 Why rays and not the renderer: without a GPU, ``mujoco.mj_multiRay`` against the robot's
 collision capsules and the scene primitives costs 1-3 ms per capture, rendering depth with
-llvmpipe a flat 15 ms (facts.md section 9); both give the same depths. Geoms that no ray to
-a cropped point can touch are hidden during the cast (``CameraConfig.cull_outside_view``).
+llvmpipe a flat 15 ms (docs/reference.md, "Head depth camera"); both give the same depths.
+Geoms that no ray to a cropped point can touch are hidden during the cast
+(``CameraConfig.cull_outside_view``).
 
 Pipeline of :meth:`EgocentricCamera.capture` (frames named as ``a_T_b`` maps b into a):
 

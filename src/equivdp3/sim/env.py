@@ -16,7 +16,8 @@ One control step (50 Hz) of the paper's low-level controller (Algorithm 2):
 4. four physics substeps of 0.005 s, then the task's success/failure/subgoal hooks.
 
 Subclasses (one file per task in ``sim/tasks``) build the scene, place objects per episode
-and judge success. Index arrays are computed once at construction (facts.md 10).
+and judge success. Index arrays are computed once at construction (docs/reference.md,
+"Simulation speed").
 """
 
 from __future__ import annotations

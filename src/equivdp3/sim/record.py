@@ -2,7 +2,7 @@
 
 One frame per control step t holds what the policy saw and did: the observation before the
 command (cloud (1024, 3), state (28,)), the command (23,), and privileged extras that
-MimicGen needs to re-target a source demo (facts.md section 3):
+MimicGen needs to re-target a source demo (docs/reference.md, "MimicGen re-targeting"):
 
     <frame>_pose  (7,)  world pose (x, y, z, qw, qx, qy, qz) of every ``world_T_<frame>`` in
                         env.privileged(): Task 2 box, box_upright (the gravity-aligned box

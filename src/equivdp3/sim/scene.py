@@ -1,7 +1,8 @@
 """Programmatic MuJoCo scenes (MjSpec): the G1 plus floor, lights, table, box, bin.
 
 The robot keeps the shipped armature and the trained effort limits (robot/assets.py). What
-this module changes, and why (facts.md sections 7, 8, 10):
+this module changes, and why (docs/reference.md, "Palm friction grasp", "Carrying while
+walking" and "Simulation speed"):
 
 - Arms become implicit position servos (kp 100 / kv 3; wrist pitch and yaw 60 / 2), force
   limited to the effort limits. Explicit Python PD on the arms saturates the hand-box
@@ -41,7 +42,9 @@ FURNITURE_AFFINITY = GRASP_BIT | BODY_BIT
 
 @dataclass(frozen=True)
 class ContactConfig:
-    """Solver and friction settings for a palm friction grasp (facts.md 7 and 10).
+    """Solver and friction settings for a palm friction grasp.
+
+    After docs/reference.md, "Palm friction grasp" and "Simulation speed".
 
     The ``fast`` preset (impratio 1, noslip 2) held 0.5-1.0 kg boxes through a walk-and-turn
     schedule at twice the speed of the ``robust`` preset (impratio 10, noslip 10).
@@ -199,7 +202,10 @@ def add_table(spec, *, center_xy, size_xy, height: float, thickness: float = 0.0
 
 
 def add_box(spec, *, size, mass: float, contact: ContactConfig | None = None) -> None:
-    """A free box (full edge lengths ``size``) with the grasp friction of facts.md 7."""
+    """A free box (full edge lengths ``size``) with the grasp friction.
+
+    The friction is that of docs/reference.md, "Palm friction grasp".
+    """
     import mujoco
 
     contact = contact or ContactConfig()

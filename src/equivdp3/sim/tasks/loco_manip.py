@@ -1,12 +1,13 @@
-"""Task 1: walking loco-manipulation (after IsaacLab Arena's Galileo G1 task, facts.md 3).
+"""Task 1: walking loco-manipulation, after IsaacLab Arena's Galileo G1 task.
 
-The G1 stands free on the floor at (0, 0.18), facing +x. A light box (about 0.5 kg,
-0.20 x 0.25 x 0.20 m, the 0.25 m side is squeezed) lies on a shelf about 0.58 m ahead, its
-centre about 0.87 m above the floor. An open sorting bin stands on the floor about 1.8 m away,
-behind and to the right, at (-0.25, -1.63) with yaw 180 deg. The robot walks to the shelf,
-squeezes the box between its palm capsules (a friction grasp, no weld), lifts it, turns,
-carries it and lowers it into the bin. The legs follow the frozen RL locomotion policy
-(``robot.locomotion``) driven by the command's (vx, vy, wz); the arms follow PINK IK.
+The scene follows Arena's (docs/reference.md, "Arena Task 1 scene"). The G1 stands free on
+the floor at (0, 0.18), facing +x. A light box (about 0.5 kg, 0.20 x 0.25 x 0.20 m, the
+0.25 m side is squeezed) lies on a shelf about 0.58 m ahead, its centre about 0.87 m above
+the floor. An open sorting bin stands on the floor about 1.8 m away, behind and to the right,
+at (-0.25, -1.63) with yaw 180 deg. The robot walks to the shelf, squeezes the box between
+its palm capsules (a friction grasp, no weld), lifts it, turns, carries it and lowers it into
+the bin. The legs follow the frozen RL locomotion policy (``robot.locomotion``) driven by the
+command's (vx, vy, wz); the arms follow PINK IK.
 
 Success (as Arena): the box centre inside the bin's inner footprint, touching the bin (normal
 force > 0.5 N) and slower than 0.1 m/s. Failures: ``fell`` (pelvis below 0.5 m or tilted
