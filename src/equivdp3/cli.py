@@ -215,7 +215,9 @@ def report_cmd(
 @app.command("render")
 def render_cmd(
     out: Annotated[str, typer.Option(help="Folder for the MP4, the cloud PNG and a JSON summary.")],
-    task: Annotated[str, typer.Option(help=TASK_HELP)] = "pick_place",
+    task: Annotated[
+        str | None, typer.Option(help=TASK_HELP + " Default: the run's (expert: pick_place).")
+    ] = None,
     policy: Annotated[
         str, typer.Option(help="`expert`, a saved planner directory, or a run directory.")
     ] = "expert",
@@ -229,10 +231,10 @@ def render_cmd(
     device: Annotated[str, typer.Option(help="torch device for a planner.")] = "cpu",
 ) -> None:
     """Render one episode headless (EGL, else OSMesa) to MP4, plus the clouds the policy saw."""
-    from equivdp3.sim.render import render_episode  # picks MUJOCO_GL before mujoco loads
+    from equivdp3.eval.render import render_episode  # picks MUJOCO_GL before mujoco loads
 
     result = render_episode(
-        task,
+        task or ("pick_place" if policy == "expert" else None),
         policy,
         seed,
         out,

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from equivdp3.data import NotEnoughEpisodes, WindowDataset, make_split, window_indices
+from equivdp3.data import NotEnoughEpisodes, make_split
+from equivdp3.train.windows import WindowDataset, window_indices
 
 
 def test_windows_pad_by_repeating_edge_frames():

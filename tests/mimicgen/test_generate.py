@@ -12,13 +12,14 @@ import time
 import numpy as np
 import pytest
 
-from equivdp3.data import ReplayDataset, WindowDataset, validate
+from equivdp3.data import ReplayDataset, validate
 from equivdp3.mimicgen.annotation import subtasks_for
 from equivdp3.mimicgen.config import EpisodeConfig, GenerateConfig
 from equivdp3.mimicgen.episode import AttemptRunner
 from equivdp3.mimicgen.exceptions import MimicGenError
 from equivdp3.mimicgen.generate import generate
 from equivdp3.mimicgen.sources import load_sources, make_sources
+from equivdp3.train.windows import WindowDataset
 
 TASK = "pick_place"
 

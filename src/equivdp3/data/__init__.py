@@ -1,9 +1,9 @@
-"""Datasets: DP3-layout zarr stores (write, read, validate), windows, splits and budgets."""
+"""Datasets: DP3-layout zarr stores (write, read, validate), splits and budgets (no torch:
+recording and generation import this; training windows live in ``train.windows``)."""
 
 from equivdp3.data.exceptions import DatasetError, NotEnoughEpisodes
 from equivdp3.data.splits import Split, make_split, train_val_split
 from equivdp3.data.store import DatasetWriter, ReplayDataset, validate
-from equivdp3.data.windows import WindowDataset, window_indices
 
 __all__ = [
     "DatasetError",
@@ -14,6 +14,4 @@ __all__ = [
     "Split",
     "make_split",
     "train_val_split",
-    "WindowDataset",
-    "window_indices",
 ]

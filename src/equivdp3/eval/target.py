@@ -48,7 +48,8 @@ def resolve(cfg: EvalConfig) -> Target:
         return Target(kind="expert", task=cfg.task, out=out)
     given = Path(cfg.policy)
     if (given / "policy" / "model.safetensors").is_file():
-        run_dir, policy_dir = given, given / "policy"
+        policy_dir = given / "policy"
+        run_dir = given if (given / "config.json").is_file() else None
     elif (given / "model.safetensors").is_file():
         policy_dir = given
         parent = given.parent

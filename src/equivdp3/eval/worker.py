@@ -9,16 +9,13 @@ worker ran it or on what ran before. Video episodes stream rendered frames (ever
 
 from __future__ import annotations
 
-import inspect
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from equivdp3.eval.policies import make_policy, seed_policy
 from equivdp3.eval.seeds import episode_seeds
+from equivdp3.eval.video import VIDEO_STRIDE, VideoWriter
 from equivdp3.records import EpisodeRecord
-from equivdp3.spec import CONTROL_HZ
-
-VIDEO_STRIDE = 2  # 50 Hz control -> 25 fps video
 
 
 def video_path(video_dir: Path, episode: int) -> Path:
@@ -59,47 +56,36 @@ class EpisodeWorker:
 
             torch.set_num_threads(spec.threads)
         self.env = sim.make(spec.task, spec.condition)
-        if spec.kind == "expert":
-            from equivdp3 import experts
-
-            self.policy = experts.make(spec.task, self.env)
-        else:
-            from equivdp3.policy.planner import DP3Planner
-
-            self.policy = DP3Planner.from_pretrained(
-                spec.policy_dir, device=spec.device, precision=spec.precision
-            )
-            if spec.probe != "none":
-                from equivdp3.eval.probes import DONOR_PROBES, ProbedPolicy
-
-                donor = sim.make(spec.task, spec.condition) if spec.probe in DONOR_PROBES else None
-                self.policy = ProbedPolicy(self.policy, spec.probe, self.env, donor)
-
-    def _seed_policy(self, planner_seed: int) -> None:
-        """reset(seed=...) where the policy takes a seed (the planner re-seeds its DDIM noise
-        generator; the runner's own reset() then keeps it). Scripted experts are
-        deterministic given the scene and take no seed."""
-        reset = self.policy.reset
-        if "seed" in inspect.signature(reset).parameters:
-            reset(seed=planner_seed)
-        else:
-            reset()
+        self.policy = make_policy(
+            spec.kind,
+            spec.task,
+            self.env,
+            spec.policy_dir,
+            device=spec.device,
+            precision=spec.precision,
+            probe=spec.probe,
+        )
 
     def run(self, episode: int) -> EpisodeRecord:
         from equivdp3.sim.runners import run_episode
 
         spec = self.spec
         seeds = episode_seeds(spec.seed, episode)
-        self._seed_policy(seeds.planner)
+        seed_policy(self.policy, seeds.planner)
         if episode < spec.video:
-            with _VideoWriter(video_path(Path(spec.video_dir), episode)) as video:
+            with VideoWriter(video_path(Path(spec.video_dir), episode)) as video:
+
+                def on_frame(step: int, env, obs) -> None:
+                    if step % VIDEO_STRIDE == 0:
+                        video.append(env.render())
+
                 result = run_episode(
                     self.env,
                     self.policy,
                     seed=seeds.scene,
                     runner=spec.runner,
                     max_steps=spec.max_steps,
-                    on_frame=video.on_frame,
+                    on_frame=on_frame,
                 )
         else:
             result = run_episode(
@@ -134,33 +120,3 @@ class EpisodeWorker:
         close = getattr(self.env, "close", None)
         if close is not None:
             close()
-
-
-class _VideoWriter:
-    """Streams frames into ``<path>.tmp.mp4`` and renames it to ``path`` on success."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = Path(path)
-        self.tmp = self.path.with_name(f".{self.path.stem}.tmp.mp4")
-        self._writer = None
-
-    def __enter__(self) -> _VideoWriter:
-        import imageio.v2 as imageio
-
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._writer = imageio.get_writer(
-            self.tmp, fps=CONTROL_HZ / VIDEO_STRIDE, codec="libx264", macro_block_size=1
-        )
-        return self
-
-    def on_frame(self, step: int, env, obs) -> None:
-        if step % VIDEO_STRIDE == 0:
-            self._writer.append_data(env.render())
-        return None
-
-    def __exit__(self, exc_type, *exc) -> None:
-        self._writer.close()
-        if exc_type is None:
-            os.replace(self.tmp, self.path)
-        elif self.tmp.exists():
-            self.tmp.unlink()

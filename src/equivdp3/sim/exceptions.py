@@ -35,7 +35,3 @@ class PolicyContractError(SimError, TypeError):
 
 class RenderBackendError(SimError, RuntimeError):
     """No headless OpenGL backend (EGL or OSMesa) could create an offscreen context."""
-
-
-class PolicyNotFound(SimError, FileNotFoundError):
-    """``--policy`` is neither ``expert`` nor a directory holding a saved planner."""

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from equivdp3.data import DatasetError, WindowDataset, make_split, validate
+from equivdp3.data import DatasetError, make_split, validate
 from equivdp3.io import append_jsonl, atomic_write_json, atomic_write_text, read_jsonl
 from equivdp3.layout import SNAPSHOTS, snapshot_dir
 from equivdp3.policy import DP3Planner
@@ -31,6 +31,7 @@ from equivdp3.train.checkpoint import latest_checkpoint, load_checkpoint, save_c
 from equivdp3.train.config import TrainConfig
 from equivdp3.train.exceptions import ResumeMismatch, RunExists
 from equivdp3.train.plot import plot_losses
+from equivdp3.train.windows import WindowDataset
 
 TRAIN_ARTEFACTS = (
     "config.json",

@@ -1,4 +1,5 @@
-"""Headless backend choice, the episode video, the cloud picture and the summary."""
+"""Headless backend choice, the episode video, the cloud picture and the summary
+(``equivdp3 render``)."""
 
 from __future__ import annotations
 
@@ -13,9 +14,11 @@ import pytest
 pytest.importorskip("mujoco")
 imageio = pytest.importorskip("imageio.v2")
 
+from equivdp3.eval import EvalConfig, PolicyNotFound  # noqa: E402
+from equivdp3.eval.policies import make_policy  # noqa: E402
+from equivdp3.eval.render import policy_label, record_episode  # noqa: E402
+from equivdp3.eval.target import resolve  # noqa: E402
 from equivdp3.sim import make  # noqa: E402
-from equivdp3.sim.exceptions import PolicyNotFound  # noqa: E402
-from equivdp3.sim.render import load_policy, policy_label, record_episode  # noqa: E402
 from equivdp3.spec import COMMAND_DIM, Command, State  # noqa: E402
 
 
@@ -79,9 +82,14 @@ def test_record_episode_writes_video_clouds_and_summary(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ep.json", "ep.mp4", "ep_clouds.png"]
 
 
+def _load(policy, tmp_path):
+    target = resolve(EvalConfig(policy=str(policy), task="pick_place", out=str(tmp_path / "o")))
+    return make_policy(target.kind, target.task, None, target.policy_dir)
+
+
 def test_an_unknown_policy_directory_is_a_named_error(tmp_path):
     with pytest.raises(PolicyNotFound, match="model.safetensors"):
-        load_policy(str(tmp_path), "pick_place", env=None)
+        _load(tmp_path, tmp_path)
 
 
 def test_a_saved_planner_directory_or_its_run_directory_loads(tmp_path):
@@ -93,7 +101,7 @@ def test_a_saved_planner_directory_or_its_run_directory_loads(tmp_path):
     planner.fit_normalizers(torch.randn(50, 23), torch.randn(50, 28))
     planner.save_pretrained(tmp_path / "policy")
     for given in (tmp_path, tmp_path / "policy"):
-        loaded = load_policy(str(given), "pick_place", env=None)
+        loaded = _load(given, tmp_path)
         assert isinstance(loaded, DP3Planner)
         assert (loaded.n_obs_steps, loaded.n_action_steps) == (2, 8)
         for key, value in planner.state_dict().items():
