@@ -84,3 +84,24 @@ def test_curve_steps_train_snapshots_and_evaluate_each(tmp_path):
         (tmp_path / "g.yaml").write_text(base + extra + "\n")
         with pytest.raises(GridError, match=message):
             load_grid(tmp_path / "g.yaml")
+
+
+def test_probes_add_probed_evaluations_with_their_own_keys(tmp_path):
+    grid = load_grid("wide")
+    assert grid.probes == ["zero", "swap"] and grid.probe_conditions == ["id"]
+    chains = plan(grid, Path("/tmp/unused"), Path("."))
+    cell = next(c for c in chains if c.key == "pick_place_wide/equivdp3/n10/seed42")
+    train, *evals = cell.jobs
+    probed = [j for j in evals if j.probe != "none"]
+    assert [(j.probe, j.condition) for j in probed] == [("zero", "id"), ("swap", "id")]
+    assert probed[0].out == f"{train.run_dir}/probes/zero/eval/id"
+    assert probed[0].config().probe == "zero"
+    keys = [j.key for j in evals]
+    assert len(set(keys)) == len(keys)  # snapshot, probed and plain evaluations apart
+    bad = tmp_path / "g.yaml"
+    bad.write_text(
+        "tasks: {pick_place: {dataset: d.zarr}}\nencoders: [pointnet]\nbudgets: [5]\n"
+        "seeds: [42]\nconditions: [id]\nprobes: [blur]\n"
+    )
+    with pytest.raises(GridError, match="probes"):
+        load_grid(bad)

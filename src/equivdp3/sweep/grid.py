@@ -16,6 +16,7 @@ from typing import Any
 
 import yaml
 
+from equivdp3.eval.probes import PROBES
 from equivdp3.spec import CONDITIONS, TASKS
 from equivdp3.sweep.exceptions import GridError
 
@@ -112,6 +113,10 @@ class Grid:
     # evaluated, under curve_conditions (default: every condition), as the final policy is
     curve_steps: list[int] = field(default_factory=list)
     curve_conditions: list[str] | None = None
+    # perception probes (eval --probe) each trained cell's final policy is also evaluated
+    # under, on probe_conditions (default: id only)
+    probes: list[str] = field(default_factory=list)
+    probe_conditions: list[str] = field(default_factory=lambda: ["id"])
 
     def __post_init__(self) -> None:
         if not self.tasks:
@@ -157,7 +162,10 @@ class Grid:
             )
         if self.curve_conditions is not None:
             _subset("curve_conditions", self.curve_conditions, CONDITIONS)
-        for name in ("encoders", "budgets", "seeds", "conditions", "curve_steps"):
+        if self.probes:
+            _subset("probes", self.probes, PROBES[1:])
+            _subset("probe_conditions", self.probe_conditions, CONDITIONS)
+        for name in ("encoders", "budgets", "seeds", "conditions", "curve_steps", "probes"):
             values = getattr(self, name)
             if len(set(values)) != len(values):
                 raise GridError(f"grid {name!r} has duplicates: {values}")

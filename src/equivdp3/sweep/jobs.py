@@ -74,10 +74,13 @@ class EvalJob:
     device: str = "cpu"
     max_steps: int | None = None
     label: str = ""
+    probe: str = "none"
+    variant: str = ""  # what sets it apart from the cell's plain evaluation: step_<k>, probe-<p>
 
     @property
     def key(self) -> str:
-        return f"eval/{self.label or self.task}/{self.condition}"
+        variant = f"{self.variant}/" if self.variant else ""
+        return f"eval/{self.label or self.task}/{variant}{self.condition}"
 
     def config(self, progress: bool = False):
         from equivdp3.eval.config import EvalConfig
@@ -94,6 +97,7 @@ class EvalJob:
             device=self.device,
             max_steps=self.max_steps,
             progress=progress,
+            probe=self.probe,
         )
 
     def is_done(self) -> bool:

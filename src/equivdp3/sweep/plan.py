@@ -1,5 +1,6 @@
 """Expand a grid into chains of jobs: one chain per training cell (train, then one eval per
-condition) and, with ``experts: true``, one eval-only chain per task for the scripted expert.
+condition, per learning-curve snapshot and per perception probe) and, with ``experts:
+true``, one eval-only chain per task for the scripted expert.
 
 All evaluations of a grid share ``eval_seed``, so every encoder, budget and seed meets the
 same episode seeds, and ID / OOD / camera share both the checkpoint (the final one) and
@@ -10,7 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from equivdp3.layout import snapshot_dir
+from equivdp3.layout import eval_dir, snapshot_dir
 from equivdp3.sweep.exceptions import DatasetMissing, GridError
 from equivdp3.sweep.grid import Grid
 from equivdp3.sweep.jobs import (
@@ -54,7 +55,18 @@ def plan(
                     for step in grid.curve_steps:
                         snap = snapshot_dir(run_dir, step)
                         evals += _eval_jobs(
-                            grid, str(snap), task, snap, label, grid.curve_conditions
+                            grid, str(snap), task, snap, label, grid.curve_conditions, snap.name
+                        )
+                    for probe in grid.probes:
+                        evals += _eval_jobs(
+                            grid,
+                            str(run_dir),
+                            task,
+                            run_dir,
+                            label,
+                            grid.probe_conditions,
+                            f"probe-{probe}",
+                            probe,
                         )
                     chains.append(Chain(label, (train, *evals), num_cpus, num_gpus))
         if grid.experts:
@@ -78,9 +90,11 @@ def _eval_jobs(
     run_dir: Path,
     label: str,
     conditions: list[str] | None = None,
+    variant: str = "",
+    probe: str = "none",
 ) -> tuple:
     """One evaluation of ``policy`` per condition (default: the grid's), into
-    ``run_dir/eval/<condition>``."""
+    ``layout.eval_dir(run_dir, condition, probe)``."""
     return tuple(
         EvalJob(
             policy=policy,
@@ -88,12 +102,14 @@ def _eval_jobs(
             condition=c,
             episodes=grid.episodes,
             seed=grid.eval_seed,
-            out=str(run_dir / "eval" / c),
+            out=str(eval_dir(run_dir, c, probe)),
             runner=grid.runner,
             workers=grid.eval_workers,
             device=grid.device,
             max_steps=grid.eval_max_steps,
             label=label,
+            probe=probe,
+            variant=variant,
         )
         for c in (grid.conditions if conditions is None else conditions)
     )

@@ -27,3 +27,7 @@ train:
   warmup_steps: 100
 curve_steps: [1000]
 curve_conditions: [id]
+# does the planner look? each final policy also evaluated with its cloud zeroed and swapped
+# for another scene's (eval --probe), 50 ID episodes each
+probes: [zero, swap]
+probe_conditions: [id]
