@@ -7,6 +7,9 @@ w >= 0. Use these names, never bare indices.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+from typing import Any, Protocol, runtime_checkable
+
 import numpy as np
 
 COMMAND_DIM = 23
@@ -55,6 +58,21 @@ class State:
 
 OBS_POINT_CLOUD = "point_cloud"  # (N, 3) float32, pelvis frame
 OBS_STATE = "state"  # (28,) float32
+
+
+@runtime_checkable
+class Policy(Protocol):
+    """What the runners drive (the trained planner, the scripted experts, their wrappers):
+    ``predict_action_chunk`` maps the last ``n_obs_steps`` observations (oldest first, dicts
+    of ``OBS_POINT_CLOUD`` and ``OBS_STATE``) to ``n_action_steps`` 23-d commands;
+    ``reset(seed=...)``, where a policy takes a seed, re-seeds its sampling noise."""
+
+    n_obs_steps: int
+    n_action_steps: int
+
+    def reset(self, *args: Any, **kwargs: Any) -> None: ...
+
+    def predict_action_chunk(self, history: Sequence[Mapping[str, Any]]) -> np.ndarray: ...
 
 
 def canonical_quat(q: np.ndarray) -> np.ndarray:

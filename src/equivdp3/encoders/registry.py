@@ -23,11 +23,15 @@ def available() -> list[str]:
     return list(_REGISTRY)
 
 
-def make(name: str, **cfg) -> PointCloudEncoder:
+def encoder_class(name: str) -> Callable[..., PointCloudEncoder]:
+    """The registered encoder class (its constructor's signature says what it takes)."""
     try:
-        factory = _REGISTRY[name]
+        return _REGISTRY[name]
     except KeyError:
         raise UnknownEncoder(
             f"unknown encoder {name!r}; available: {', '.join(available())}"
         ) from None
-    return factory(**cfg)
+
+
+def make(name: str, **cfg) -> PointCloudEncoder:
+    return encoder_class(name)(**cfg)

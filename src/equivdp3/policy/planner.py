@@ -47,12 +47,7 @@ def build_encoder(config: PlannerConfig) -> encoders.PointCloudEncoder:
     """``encoders.make(name, ...)`` with latent_dim and, for encoders that take it, ``group =
     n_obs_steps`` (the T_obs clouds of one sample share pointnet_aug's rotation)."""
     kwargs = dict(config.encoder_kwargs)
-    try:
-        factory = encoders.registry._REGISTRY[config.encoder]
-    except KeyError:
-        raise encoders.UnknownEncoder(
-            f"unknown encoder {config.encoder!r}; available: {', '.join(encoders.available())}"
-        ) from None
+    factory = encoders.encoder_class(config.encoder)
     params = inspect.signature(factory).parameters
     if "latent_dim" in params and config.encoder != "blind":
         kwargs.setdefault("latent_dim", config.latent_dim)

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from equivdp3.sim.exceptions import PolicyContractError
-from equivdp3.spec import COMMAND_DIM, CONTROL_HZ, OBS_POINT_CLOUD
+from equivdp3.spec import COMMAND_DIM, CONTROL_HZ, OBS_POINT_CLOUD, Policy
 
 RUNNERS = ("sync", "threaded")
 
@@ -90,15 +90,15 @@ class ThreadedConfig:
 
 def check_policy(policy) -> tuple[int, int]:
     """(n_obs_steps, n_action_steps) of a policy that follows the contract, else an error."""
-    missing = [
-        name
-        for name in ("reset", "predict_action_chunk", "n_obs_steps", "n_action_steps")
-        if not hasattr(policy, name)
-    ]
-    if missing:
+    if not isinstance(policy, Policy):
+        missing = [
+            name
+            for name in ("reset", "predict_action_chunk", "n_obs_steps", "n_action_steps")
+            if not hasattr(policy, name)
+        ]
         raise PolicyContractError(
             f"{type(policy).__name__} lacks {missing}; a policy needs reset(), n_obs_steps, "
-            "n_action_steps and predict_action_chunk(history) (docs/architecture.md)"
+            "n_action_steps and predict_action_chunk(history) (spec.Policy)"
         )
     n_obs, n_act = policy.n_obs_steps, policy.n_action_steps
     for name, value in (("n_obs_steps", n_obs), ("n_action_steps", n_act)):
