@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "equivdp3"
-BASE = {"spec", "io", "records", "layout", "machine", "__version__"}
+BASE = {"spec", "io", "records", "layout", "machine", "stamp", "__version__"}
 ALLOWED = {
     **{name: BASE for name in BASE},
     "perception": BASE,

@@ -61,3 +61,20 @@ def test_probed_evaluations_are_compared_with_the_plain_one_never_pooled(tree, t
     freeze = next(line for line in section.splitlines() if "| freeze |" in line)
     assert "| 1.000 |" in freeze and "no significant change" in freeze
     assert "Task 2 wide ID" in zero
+
+
+def test_report_prints_the_stamps_and_warns_on_two_simulations(tree, tmp_path):
+    for encoder, sim in (("pointnet", "sha256:aaaa"), ("blind", "sha256:bbbb")):
+        path = tree.add_eval("pick_place", encoder, 10, 42, "id", 3, 5)
+        s = {
+            "code": {"commit": "c" * 40, "dirty": False},
+            "sim": sim,
+            "machine": {"cpu": "Test CPU", "flags": ["avx2"]},
+            "precision": "fp32",
+        }
+        (path.parent / "eval_info.json").write_text(json.dumps({"stamp": s}))
+    tree.add_eval("pick_place", "equivdp3", 10, 42, "id", 4, 5)  # written before stamps
+    text = build_report(tree.root, tmp_path / "r", figures=False).read_text()
+    section = text.split("## Provenance")[1].split("\n## ")[0]
+    assert "2 simulation versions" in section and "sha256:aaaa" in section
+    assert "Test CPU (avx2)" in section and "unstamped" in section

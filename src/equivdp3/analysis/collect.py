@@ -75,6 +75,7 @@ class Evaluation(_Tally):
     condition: str
     records: list[EpisodeRecord] = field(default_factory=list)
     sources: list[Path] = field(default_factory=list)
+    stamps: list[dict | None] = field(default_factory=list)  # eval_info.json's, per source
 
 
 @dataclass
@@ -206,6 +207,16 @@ def _parse_record(raw: Any, path: Path, line: int) -> EpisodeRecord:
     return rec
 
 
+def _stamp(episodes_path: Path) -> dict | None:
+    """The stamp in the eval_info.json beside a log (``equivdp3.stamp``), None if absent."""
+    try:
+        info = json.loads((episodes_path.parent / "eval_info.json").read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+    stamp = info.get("stamp") if isinstance(info, dict) else None
+    return stamp if isinstance(stamp, dict) else None
+
+
 def _read_records(path: Path) -> list[EpisodeRecord]:
     try:
         raw = read_jsonl(path)
@@ -271,6 +282,7 @@ def collect_runs(root: str | Path, strict: bool = False) -> Collection:
             ev.records.append(rec)
             if path not in ev.sources:
                 ev.sources.append(path)
+                ev.stamps.append(_stamp(path))
     for (_run, pid, cond), n in sorted(duplicates.items(), key=str):
         warnings.append(
             f"{n} duplicate episode(s) of {pid!r} under {cond!r} (same eval seed and episode "

@@ -592,6 +592,7 @@ def build_report(
         curve_figs = fig.learning_curves(res.collection.curves, fig_dir)
     lines = [
         *_section_overview(res),
+        *_section_provenance(res),
         *_section_main(res, out / "tables"),
         *_section_aggregates(res),
         *_section_drops(res),
@@ -643,6 +644,42 @@ def _section_failures(res: Results) -> list[str]:
         return lines + ["No failed episodes.", ""]
     headers = ["setting", "policy", "episodes", *(s.replace("_", " ") for s in failed)]
     return lines + [markdown_table([*headers, "unrecorded"], rows)]
+
+
+def _section_provenance(res: Results) -> list[str]:
+    """Which code, simulation and machine produced the evaluations (``equivdp3.stamp``)."""
+    groups: dict[tuple, int] = {}
+    for ev in res.collection.evaluations:
+        for s in ev.stamps:
+            if s is None:
+                key = ("unstamped", "-", "-", "-")
+            else:
+                code = s.get("code", {})
+                commit = (code.get("commit") or code.get("version") or "?")[:12]
+                dirty = " (modified)" if code.get("dirty") else ""
+                machine = s.get("machine", {})
+                flags = " ".join(machine.get("flags", [])) or "no AVX-512/AMX"
+                key = (
+                    commit + dirty,
+                    s.get("sim", "?"),
+                    f"{machine.get('cpu')} ({flags})",
+                    s.get("precision") or "-",
+                )
+            groups[key] = groups.get(key, 0) + 1
+    lines = ["## Provenance", ""]
+    sims = {k[1] for k in groups if k[0] != "unstamped"}
+    if len(sims) > 1:
+        lines += [
+            f"**Warning: these results come from {len(sims)} simulation versions** "
+            f"({', '.join(sorted(sims))}); compare cells across them with care.",
+            "",
+        ]
+    rows = [[*k, str(n)] for k, n in sorted(groups.items())]
+    headers = ["code", "simulation", "machine", "precision", "evaluation logs"]
+    lines += [markdown_table(headers, rows)]
+    if ("unstamped", "-", "-", "-") in groups:
+        lines += ["*unstamped*: logs written before evaluations carried a stamp.", ""]
+    return lines
 
 
 PROBE_ALPHA = 0.05

@@ -14,6 +14,7 @@ options resumes from the log and produces the same records.
 from __future__ import annotations
 
 import json
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,7 @@ from equivdp3.eval.log import EpisodeLog, LogIdentity, OutputLock
 from equivdp3.eval.parallel import run_episodes
 from equivdp3.eval.target import Target, resolve
 from equivdp3.eval.worker import WorkerSpec, video_path
+from equivdp3.stamp import stamp
 
 
 def _header(cfg: EvalConfig, target: Target, ident: LogIdentity) -> dict[str, Any]:
@@ -42,8 +44,15 @@ def _header(cfg: EvalConfig, target: Target, ident: LogIdentity) -> dict[str, An
         "precision": ident.precision,
         "device": ident.device,
         "probe": ident.probe,
+        "stamp": stamp(precision=ident.precision, device=ident.device, threads=_threads()),
         "seed_schedule": "numpy SeedSequence(seed, spawn_key=(episode,)): words (scene, planner)",
     }
+
+
+def _threads() -> int | None:
+    """torch's intra-op threads, where torch is loaded (planners; experts never load it)."""
+    torch = sys.modules.get("torch")
+    return None if torch is None else torch.get_num_threads()
 
 
 def planned_precision(cfg: EvalConfig, target: Target) -> str | None:

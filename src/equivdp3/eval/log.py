@@ -4,7 +4,8 @@ Each record is appended whole (one write + fsync, ``equivdp3.io.append_jsonl``),
 kill the file holds complete records only (a torn last line is dropped and repaired on the
 next append). On resume every record must belong to this evaluation: the same policy_id,
 task and condition, and the scene seed the seed schedule gives its episode index; anything
-else is refused rather than mixed in. Episodes already present are not run again, and a
+else is refused rather than mixed in, and so is a log written by another simulation version
+(``stamp.sim_hash``, kept in ``log_spec.json``). Episodes already present are not run again, and a
 duplicated episode index is refused, so a resumed log has no lost and no duplicated episodes.
 """
 
@@ -20,6 +21,7 @@ from equivdp3.eval.exceptions import EvalLocked, RecordMismatch
 from equivdp3.eval.seeds import episode_seeds
 from equivdp3.io import append_jsonl, atomic_write_json, read_jsonl
 from equivdp3.records import EpisodeRecord
+from equivdp3.stamp import sim_hash
 
 
 @dataclass(frozen=True)
@@ -48,7 +50,14 @@ class EpisodeLog:
         ident = self.identity
         spec = self.spec_path
         if spec.exists():
-            stored = json.loads(spec.read_text()).get("max_steps")
+            written = json.loads(spec.read_text())
+            if written.get("sim") not in (None, sim_hash()):
+                raise RecordMismatch(
+                    f"{self.path} was written by another simulation version (sim "
+                    f"{written['sim']}, this code's is {sim_hash()}); episodes of two "
+                    "simulations would be pooled. Pass another --out, or move the file away."
+                )
+            stored = written.get("max_steps")
             if stored != ident.max_steps:
                 raise RecordMismatch(
                     f"{self.path} was written with max_steps={stored}, this evaluation has "
@@ -98,7 +107,9 @@ class EpisodeLog:
 
     def append(self, record: EpisodeRecord) -> None:
         if not self.spec_path.exists():
-            atomic_write_json(self.spec_path, {"max_steps": self.identity.max_steps})
+            atomic_write_json(
+                self.spec_path, {"max_steps": self.identity.max_steps, "sim": sim_hash()}
+            )
         append_jsonl(self.path, record.to_json())
 
 

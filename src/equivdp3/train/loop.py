@@ -27,6 +27,7 @@ from equivdp3.data import DatasetError, make_split, validate
 from equivdp3.io import append_jsonl, atomic_write_json, atomic_write_text, read_jsonl
 from equivdp3.layout import SNAPSHOTS, snapshot_dir
 from equivdp3.policy import DP3Planner
+from equivdp3.stamp import stamp
 from equivdp3.train.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from equivdp3.train.config import TrainConfig
 from equivdp3.train.exceptions import ResumeMismatch, RunExists
@@ -177,6 +178,7 @@ def train(
         },
         "policy": policy_cfg.to_dict(),
         "train": train_cfg.to_dict(),
+        "stamp": stamp(device=str(device), threads=cfg.num_threads or torch.get_num_threads()),
     }
     arrays, ends = ds.load(split.budget)
     train_data = WindowDataset(

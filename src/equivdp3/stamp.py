@@ -1,0 +1,96 @@
+"""The stamp every result carries: the code, the simulation and the machine that made it.
+
+``code``: the package version, and where it runs from a git checkout the commit and whether
+the package sources differ from it (``dirty``). ``sim``: a hash of the simulation and task
+definitions (the sources of ``sim/``, ``robot/`` and ``experts/``; the robot model and the
+locomotion policy are pinned by the ``holosoma`` package versions), so results of two
+simulation versions are never mixed unnoticed. ``machine``: CPU model and the flags that
+pick fast paths; ``packages``: versions of the libraries whose numerics the results depend
+on.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import subprocess
+from functools import cache
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from equivdp3 import __version__
+from equivdp3.machine import cpu_info
+
+PACKAGE = Path(__file__).resolve().parent
+SIM_DEFINITION = ("sim", "robot", "experts")
+PACKAGES = (
+    "torch",
+    "mujoco",
+    "numpy",
+    "scipy",
+    "onnxruntime",
+    "pin-pink",
+    "pin",
+    "diffusers",
+    "fpsample",
+    "holosoma",
+    "holosoma-inference",
+)
+
+
+@cache
+def code() -> dict[str, Any]:
+    out: dict[str, Any] = {"version": __version__, "commit": None, "dirty": None}
+    repo = PACKAGE.parents[1]
+    try:
+        head = subprocess.run(
+            ["git", "-C", str(repo), "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+        status = subprocess.run(
+            ["git", "-C", str(repo), "status", "--porcelain", "--", str(PACKAGE)],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout
+    except (OSError, subprocess.SubprocessError):
+        return out  # not a git checkout (an installed wheel): the version says it
+    out.update(commit=head, dirty=bool(status.strip()))
+    return out
+
+
+@cache
+def sim_hash() -> str:
+    h = hashlib.sha256()
+    files = sorted(p for d in SIM_DEFINITION for p in (PACKAGE / d).rglob("*.py"))
+    for path in files:
+        h.update(str(path.relative_to(PACKAGE)).encode())
+        h.update(path.read_bytes())
+    return "sha256:" + h.hexdigest()[:16]
+
+
+@cache
+def packages() -> dict[str, str | None]:
+    out = {}
+    for name in PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def stamp(**run: Any) -> dict[str, Any]:
+    """The stamp, plus what the caller knows of this run (precision, device, threads)."""
+    info = cpu_info()
+    return {
+        "code": code(),
+        "sim": sim_hash(),
+        "machine": {"cpu": info["model"], "flags": info["flags"], "cpus": info["cpus"]},
+        "packages": packages(),
+        **{k: v for k, v in run.items() if v is not None},
+    }

@@ -1,0 +1,48 @@
+"""The stamp on every result: code commit, simulation hash, machine, packages."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from equivdp3 import stamp as stamp_mod
+
+
+def test_stamp_names_code_simulation_machine_and_packages():
+    s = stamp_mod.stamp(precision="fp32", threads=1, device=None)
+    assert s["code"]["version"] and s["sim"].startswith("sha256:")
+    assert s["machine"]["cpu"] and isinstance(s["machine"]["flags"], list)
+    assert s["packages"]["numpy"] and s["precision"] == "fp32" and "device" not in s
+    if s["code"]["commit"] is not None:  # a git checkout
+        assert len(s["code"]["commit"]) == 40 and isinstance(s["code"]["dirty"], bool)
+
+
+def test_sim_hash_follows_the_simulation_sources(tmp_path, monkeypatch):
+    for name in stamp_mod.SIM_DEFINITION:
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "a.py").write_text(f"# {name}\n")
+    (tmp_path / "analysis").mkdir()
+    monkeypatch.setattr(stamp_mod, "PACKAGE", tmp_path)
+    stamp_mod.sim_hash.cache_clear()
+    try:
+        before = stamp_mod.sim_hash()
+        (tmp_path / "analysis" / "b.py").write_text("x = 1\n")  # not the simulation
+        stamp_mod.sim_hash.cache_clear()
+        assert stamp_mod.sim_hash() == before
+        (tmp_path / "sim" / "a.py").write_text("# a changed scene\n")
+        stamp_mod.sim_hash.cache_clear()
+        assert stamp_mod.sim_hash() != before
+    finally:
+        stamp_mod.sim_hash.cache_clear()
+
+
+def test_an_episode_log_of_another_simulation_is_not_resumed(tmp_path):
+    from equivdp3.eval import RecordMismatch
+    from equivdp3.eval.log import EpisodeLog, LogIdentity
+
+    log = tmp_path / "episodes.jsonl"
+    log.write_text("")
+    (tmp_path / "log_spec.json").write_text(json.dumps({"max_steps": None, "sim": "sha256:0"}))
+    with pytest.raises(RecordMismatch, match="simulation version"):
+        EpisodeLog(log, LogIdentity("pick_place", "id", "p", 0)).load()
