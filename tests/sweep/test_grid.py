@@ -105,3 +105,9 @@ def test_probes_add_probed_evaluations_with_their_own_keys(tmp_path):
     )
     with pytest.raises(GridError, match="probes"):
         load_grid(bad)
+
+
+def test_the_blind_control_gets_no_probes():
+    chains = plan(load_grid("wide"), Path("/tmp/unused"), Path("."))
+    cell = next(c for c in chains if c.key == "pick_place_wide/blind/n10/seed42")
+    assert all(j.probe == "none" for j in cell.jobs[1:])

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from equivdp3.layout import eval_dir, snapshot_dir
 from equivdp3.sweep.exceptions import DatasetMissing, GridError
-from equivdp3.sweep.grid import Grid
+from equivdp3.sweep.grid import BLIND, Grid
 from equivdp3.sweep.jobs import (
     Chain,
     EvalJob,
@@ -57,7 +57,7 @@ def plan(
                         evals += _eval_jobs(
                             grid, str(snap), task, snap, label, grid.curve_conditions, snap.name
                         )
-                    for probe in grid.probes:
+                    for probe in grid.probes if encoder != BLIND else ():  # sees no cloud
                         evals += _eval_jobs(
                             grid,
                             str(run_dir),
