@@ -25,33 +25,10 @@ ALLOWED = {
     "eval": BASE | {"sim", "experts", "policy", "perception", "robot"},
     "sweep": BASE | {"data", "eval", "mimicgen", "train", "analysis"},
 }
+LIGHT = {"spec", "io", "records", "layout", "machine", "stamp", "perception", "data", "analysis"}
 NEVER = {  # third-party stacks a layer must not load
-    "torch": {
-        "spec",
-        "io",
-        "records",
-        "layout",
-        "machine",
-        "perception",
-        "data",
-        "analysis",
-        "robot",
-        "sim",
-        "experts",
-    },
-    "mujoco": {
-        "spec",
-        "io",
-        "records",
-        "layout",
-        "machine",
-        "perception",
-        "data",
-        "analysis",
-        "encoders",
-        "policy",
-        "train",
-    },
+    "torch": LIGHT | {"robot", "sim", "experts"},
+    "mujoco": LIGHT | {"encoders", "policy", "train"},
 }
 
 

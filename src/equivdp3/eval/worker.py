@@ -9,6 +9,7 @@ worker ran it or on what ran before. Video episodes stream rendered frames (ever
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -72,28 +73,22 @@ class EpisodeWorker:
         spec = self.spec
         seeds = episode_seeds(spec.seed, episode)
         seed_policy(self.policy, seeds.planner)
-        if episode < spec.video:
-            with VideoWriter(video_path(Path(spec.video_dir), episode)) as video:
+        with contextlib.ExitStack() as stack:
+            on_frame = None
+            if episode < spec.video:
+                video = stack.enter_context(VideoWriter(video_path(Path(spec.video_dir), episode)))
 
                 def on_frame(step: int, env, obs) -> None:
                     if step % VIDEO_STRIDE == 0:
                         video.append(env.render())
 
-                result = run_episode(
-                    self.env,
-                    self.policy,
-                    seed=seeds.scene,
-                    runner=spec.runner,
-                    max_steps=spec.max_steps,
-                    on_frame=on_frame,
-                )
-        else:
             result = run_episode(
                 self.env,
                 self.policy,
                 seed=seeds.scene,
                 runner=spec.runner,
                 max_steps=spec.max_steps,
+                on_frame=on_frame,
             )
         return EpisodeRecord(
             episode=episode,
