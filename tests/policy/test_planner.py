@@ -205,10 +205,14 @@ def test_gemm_conv_matches_conv1d():
     frozen = inference_copy(ref, torch.float32)  # also ConvTranspose1d as a GEMM
     assert not any(type(m) is torch.nn.ConvTranspose1d for m in frozen.modules())
     torch.testing.assert_close(frozen(x, k, c), out_ref, rtol=1e-5, atol=1e-5)
-    out_ref.square().sum().backward()
-    out_gemm.square().sum().backward()
+    # gradients in float64, where both paths' sums agree to round-off on any CPU (in float32
+    # they differ by ~4e-6 of the largest entry, more than an elementwise tolerance allows
+    # on CPUs whose GEMM kernels sum in another order: measured on an AVX2-only AMD EPYC)
+    ref, gemm = ref.double(), gemm.double()
+    ref(x.double(), k, c.double()).square().sum().backward()
+    gemm(x.double(), k, c.double()).square().sum().backward()
     for (name, a), b in zip(ref.named_parameters(), gemm.parameters(), strict=True):
-        torch.testing.assert_close(b.grad, a.grad, rtol=1e-4, atol=1e-5, msg=name)
+        torch.testing.assert_close(b.grad, a.grad, rtol=1e-9, atol=1e-9, msg=name)
 
 
 def test_fast_path_matches_fp32_within_tolerance():
