@@ -18,8 +18,10 @@ raised above the table (``ready_left_wrist``); the waist is stiffened (``waist_g
 
 ``pick_place_wide`` (beyond the paper) is the same scene with box poses drawn from a range
 2.4x wider in x, 3.7x in y and 2.7x in yaw (6 x 11 cm and +-40 deg, against 2.5 x 3 cm and
-+-15 deg): a planner that does not read the box's pose from the cloud cannot grasp it. The
-range is what the scripted expert still solves. Measured at fixed poses, 3 seeds each: 3/3
++-15 deg), as wide as the scripted expert still solves. It was meant to defeat a planner
+that does not look, and does not: the squeeze grasp centres and turns the box between the
+palms, and the wrists' own positions tell when they meet it, so the blind control places
+86 % of ID episodes at budget 10 (docs/results/wide-task2). Measured at fixed poses, 3 seeds each: 3/3
 at every corner but (x 0.28, y 0.20, yaw -40 deg), 0/3, where the left arm runs out of
 reach (hence y up to 0.19); at x 0.30 and yaw +-40 deg 0-3/3.
 """
@@ -74,7 +76,7 @@ class PickPlaceConfig:
 
 @dataclass(frozen=True)
 class PickPlaceWideConfig(PickPlaceConfig):
-    """Task 2 with box poses that proprioception alone cannot solve (see the module doc)."""
+    """Task 2 with box poses from a range 2.4-3.7x wider than the paper's (module doc)."""
 
     box_x: tuple[float, float] = (0.22, 0.28)
     box_y: tuple[float, float] = (0.08, 0.19)

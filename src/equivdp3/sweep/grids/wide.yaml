@@ -1,6 +1,6 @@
 # Beyond the paper: Task 2 with wide box poses (pick_place_wide: 6 x 11 cm and +-40 deg,
-# against the paper's 2.5 x 3 cm and +-15 deg), where proprioception alone cannot place the
-# hands on the box. EquivDP3, the blind control and PointNet at budget 10 (in that order: the
+# against the paper's 2.5 x 3 cm and +-15 deg). Measured (docs/results/wide-task2): still
+# largely solvable without the cloud, as the squeeze grasp centres the box. EquivDP3, the blind control and PointNet at budget 10 (in that order: the
 # sweep runs cells as listed), trained with the cpu recipe (docs/learning.md) cut to 2000
 # gradient steps (on Task 2 EquivDP3 had flattened by 750), each evaluated on 50 seeded
 # episodes per condition; the EMA policy at 1000 steps is also evaluated in distribution.
