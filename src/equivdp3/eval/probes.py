@@ -34,8 +34,7 @@ def donor_seed(scene_seed: int, call: int = 0) -> int:
 
 
 class ProbedPolicy:
-    """``policy`` whose every observed cloud is replaced as ``probe`` says (policy contract,
-    docs/architecture.md). ``env`` is the episode's env (its seed and robot pose are read);
+    """``policy`` whose every observed cloud is replaced as ``probe`` says (a ``spec.Policy``). ``env`` is the episode's env (its seed and robot pose are read);
     ``donor`` a second env of the same task and condition, needed by ``swap``/``shuffle``."""
 
     def __init__(self, policy, probe: str, env, donor=None) -> None:
