@@ -55,10 +55,6 @@ class ProbedPolicy:
             self.policy.reset(seed=seed)
         self._episode_seed = None  # the env is reset after the policy: read it at the 1st call
 
-    @property
-    def done(self) -> bool:
-        return bool(getattr(self.policy, "done", False))
-
     def predict_action_chunk(self, history):
         if self._episode_seed is None:  # the episode's first call
             self._episode_seed, self._calls, self._first = self.env.episode_meta["seed"], 0, None

@@ -71,16 +71,13 @@ class Intrinsics:
                 raise DepthInputError(
                     f"intrinsics {name} must be a positive focal length in pixels, got {v!r}"
                 )
-        if not (np.isfinite(self.cx) and -0.5 <= self.cx <= self.width - 0.5):
-            raise DepthInputError(
-                f"intrinsics cx={self.cx!r} lies outside the image width "
-                f"{self.width}; is it in pixels?"
-            )
-        if not (np.isfinite(self.cy) and -0.5 <= self.cy <= self.height - 0.5):
-            raise DepthInputError(
-                f"intrinsics cy={self.cy!r} lies outside the image height "
-                f"{self.height}; is it in pixels?"
-            )
+        for name, size, axis in (("cx", self.width, "width"), ("cy", self.height, "height")):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and -0.5 <= v <= size - 0.5):
+                raise DepthInputError(
+                    f"intrinsics {name}={v!r} lies outside the image {axis} {size}; "
+                    "is it in pixels?"
+                )
 
     @classmethod
     def from_fov(cls, width: int, height: int, fov_deg: tuple[float, float]) -> Intrinsics:
