@@ -20,6 +20,7 @@ def test_every_layer_validates_against_the_one_list_of_names():
 
 def test_every_task_has_an_env_an_expert_subtasks_and_labels():
     pytest.importorskip("mujoco")
+    from equivdp3 import experts
     from equivdp3.analysis import labels
     from equivdp3.experts import EXPERTS
     from equivdp3.mimicgen.annotation import SUBTASKS
@@ -29,8 +30,11 @@ def test_every_task_has_an_env_an_expert_subtasks_and_labels():
     for registry in (FACTORIES, EXPERTS, SUBTASKS, labels.TASK_LABELS, labels.SUBGOALS):
         assert set(registry) == set(spec.TASKS), registry
     assert {r.task for r in RECIPES.values()} == set(spec.TASKS)
-    for task in spec.TASKS:
-        assert callable(task_factory(task))
+    for name, task in spec.TASK_SPECS.items():
+        env = task_factory(name)()
+        assert env.task == name and env.SUBGOALS == task.subgoals
+        assert type(experts.make(name, env)).__name__ == task.expert.split(":")[1]
+        assert SUBTASKS[name] == SUBTASKS[task.family]
 
 
 def test_the_planner_the_experts_and_the_probe_wrapper_are_policies():

@@ -8,6 +8,7 @@ w >= 0. Use these names, never bare indices.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -19,10 +20,75 @@ CONTROL_HZ = 50
 PHYSICS_DT = 0.005
 SUBSTEPS = 4
 
-# Task and condition names: the one list every layer validates against and every registry
-# (sim tasks, experts, subtask annotations, report labels) must cover.
-PAPER_TASKS = ("loco_manip", "pick_place")  # the paper's Task 1 and Task 2
-TASKS = (*PAPER_TASKS, "pick_place_wide")  # + variants beyond the paper
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """Everything the layers need to know about a task, registered once (``TASK_SPECS``).
+    The modules behind it are named ("module:attr"), not imported: this is the bottom layer,
+    and the simulator's registry, the experts' and the report's labels read them from here.
+
+    ``family``: the task the variant re-uses the subtask annotation and expert of.
+    """
+
+    name: str
+    label: str  # short, for table rows
+    title: str  # for section headings
+    subgoals: tuple[str, ...]
+    env: str  # the factory ``sim.make`` calls
+    expert: str  # the scripted expert class
+    family: str
+    paper: bool = False  # one of the paper's two tasks (not a variant beyond it)
+
+
+_PICK_PLACE = "equivdp3.sim.tasks.pick_place"
+_PICK_PLACE_EXPERT = "equivdp3.experts.pick_place:PickPlaceExpert"
+TASK_SPECS: dict[str, TaskSpec] = {
+    t.name: t
+    for t in (
+        TaskSpec(
+            "loco_manip",
+            "Task 1",
+            "Task 1 (loco-manipulation)",
+            ("sg1", "sg2", "sg3", "sg4"),
+            "equivdp3.sim.tasks.loco_manip:make_loco_manip",
+            "equivdp3.experts.loco_manip:LocoManipExpert",
+            family="loco_manip",
+            paper=True,
+        ),
+        TaskSpec(
+            "pick_place",
+            "Task 2",
+            "Task 2 (pick-and-place)",
+            ("pick", "place"),
+            f"{_PICK_PLACE}:make_pick_place",
+            _PICK_PLACE_EXPERT,
+            family="pick_place",
+            paper=True,
+        ),
+        TaskSpec(
+            "pick_place_wide",
+            "Task 2 wide",
+            "Task 2 wide (pick-and-place, wide box poses)",
+            ("pick", "place"),
+            f"{_PICK_PLACE}:make_pick_place_wide",
+            _PICK_PLACE_EXPERT,
+            family="pick_place",
+        ),
+        TaskSpec(
+            "pick_place_sides",
+            "Task 2 sides",
+            "Task 2 sides (pick-and-place, box and bin swap sides)",
+            ("pick", "place"),
+            f"{_PICK_PLACE}:make_pick_place_sides",
+            _PICK_PLACE_EXPERT,
+            family="pick_place",
+        ),
+    )
+}
+# the one list of names every layer validates against
+TASKS = tuple(TASK_SPECS)
+PAPER_TASKS = tuple(name for name, t in TASK_SPECS.items() if t.paper)
 CONDITIONS = ("id", "ood", "camera")
 
 

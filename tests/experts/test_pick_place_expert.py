@@ -71,3 +71,15 @@ def test_expert_solves_the_wide_variant_at_its_range_corners(corner):
     )
     result = rollout(env, experts.make("pick_place_wide", env), seed=3, cloud_every=8)
     assert result.success, result.meta
+
+
+def test_expert_solves_both_layouts_of_the_sides_variant():
+    """Mirrored, the right palm passes over the box and the carry goes left."""
+    from equivdp3.sim.record import rollout
+
+    env = sim.make("pick_place_sides")
+    seeds = {"paper": 0, "mirrored": 3}  # seed 3 draws the mirrored layout
+    for layout, seed in seeds.items():
+        result = rollout(env, experts.make("pick_place_sides", env), seed=seed, cloud_every=8)
+        assert env.episode_meta["layout"] == layout
+        assert result.success, (layout, result.meta)

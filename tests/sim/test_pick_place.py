@@ -125,3 +125,26 @@ def test_wide_variant_draws_box_poses_far_outside_the_paper_range():
     outside = (x < narrow.box_x[0]) | (x > narrow.box_x[1]) | (y < narrow.box_y[0])
     outside |= (y > narrow.box_y[1]) | (np.abs(yaw) > narrow.box_yaw[1])
     assert outside.mean() > 0.8
+
+
+def test_sides_variant_mirrors_box_and_bin_in_about_half_the_episodes():
+    sides = sim.make("pick_place_sides", condition="id", max_steps=30)
+    paper = sim.make("pick_place", condition="id", max_steps=30)
+    layouts = []
+    for seed in range(40):
+        sides.reset(seed=seed, capture_cloud=False)
+        paper.reset(seed=seed, capture_cloud=False)
+        layout = sides.episode_meta["layout"]
+        layouts.append(layout)
+        sign = -1.0 if layout == "mirrored" else 1.0
+        # the same seed draws the paper's box, reflected in the sagittal plane when mirrored
+        x, y, z, yaw = paper.episode_meta["box_start"]
+        np.testing.assert_allclose(sides.episode_meta["box_start"], [x, sign * y, z, sign * yaw])
+        box, bin_ = sides.data.xpos[sides._box], sides.data.xpos[sides._bin]
+        assert np.sign(box[1]) == sign and np.sign(bin_[1]) == -sign
+        np.testing.assert_allclose(bin_ * (1, sign, 1), paper.data.xpos[paper._bin], atol=1e-12)
+    assert 12 <= layouts.count("mirrored") <= 28
+    sides.reset(seed=3, capture_cloud=False)
+    first = sides.episode_meta["layout"]
+    sides.reset(seed=3, capture_cloud=False)
+    assert sides.episode_meta["layout"] == first  # the same seed, the same layout

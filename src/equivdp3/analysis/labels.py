@@ -5,18 +5,10 @@ The order of encoders follows the paper's main table, so rows and columns line u
 
 from __future__ import annotations
 
-from equivdp3.spec import CONDITIONS, TASKS
+from equivdp3.spec import CONDITIONS, TASK_SPECS, TASKS
 
-TASK_LABELS: dict[str, str] = {
-    "loco_manip": "Task 1",
-    "pick_place": "Task 2",
-    "pick_place_wide": "Task 2 wide",
-}
-TASK_TITLES: dict[str, str] = {
-    "loco_manip": "Task 1 (loco-manipulation)",
-    "pick_place": "Task 2 (pick-and-place)",
-    "pick_place_wide": "Task 2 wide (pick-and-place, wide box poses)",
-}
+TASK_LABELS: dict[str, str] = {name: t.label for name, t in TASK_SPECS.items()}
+TASK_TITLES: dict[str, str] = {name: t.title for name, t in TASK_SPECS.items()}
 
 CONDITION_LABELS: dict[str, str] = {"id": "ID", "ood": "OOD", "camera": "Camera"}
 
@@ -38,11 +30,7 @@ BUDGETS: tuple[int, ...] = (5, 10, 50, 100)
 LOW_DATA: tuple[int, ...] = (5, 10)
 HIGH_DATA: tuple[int, ...] = (50, 100)
 
-SUBGOALS: dict[str, tuple[str, ...]] = {
-    "loco_manip": ("sg1", "sg2", "sg3", "sg4"),
-    "pick_place": ("pick", "place"),
-    "pick_place_wide": ("pick", "place"),
-}
+SUBGOALS: dict[str, tuple[str, ...]] = {name: t.subgoals for name, t in TASK_SPECS.items()}
 SUBGOAL_LABELS: dict[str, str] = {
     "sg1": "SG1",
     "sg2": "SG2",

@@ -6,11 +6,9 @@ from __future__ import annotations
 
 import importlib
 
-EXPERTS: dict[str, str] = {
-    "pick_place": "equivdp3.experts.pick_place:PickPlaceExpert",
-    "pick_place_wide": "equivdp3.experts.pick_place:PickPlaceExpert",
-    "loco_manip": "equivdp3.experts.loco_manip:LocoManipExpert",
-}
+from equivdp3.spec import TASK_SPECS
+
+EXPERTS: dict[str, str] = {name: t.expert for name, t in TASK_SPECS.items()}
 
 
 SETTLE_STEPS = 30  # after the plan, steps a recorded episode waits for the box to come to rest

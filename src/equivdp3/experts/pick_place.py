@@ -15,7 +15,8 @@ at its floor's top centre; the hand capsule's centre sits 0.075 m ahead of the w
 
 The squeeze 3 cm inside each face follows the measured recipe (docs/reference.md, "Palm
 friction grasp": about 25 N per palm; a 1 cm squeeze drops the box); the pre-grasp is 3 cm
-outside (4 cm in that recipe) to stay inside the arms' reach. Only the left palm passes over
+outside (4 cm in that recipe) to stay inside the arms' reach. Only the outer palm (the left
+one, or the right one where the layout is mirrored: the box right of the pelvis) passes over
 the box: it starts above it.
 """
 
@@ -108,13 +109,12 @@ class PickPlaceExpert(SegmentExpert):
             left, right = _wrists(x, gap, z)
             return Segment(name, subtask, frame, left, right, hands, steps[name], self.HOLDS[name])
 
-        # only the left palm passes over the box (it starts above it); the right one, on the
+        # only the outer palm passes over the box (it starts above it); the inner one, on the
         # bin side, goes straight down beside the box: reaching inwards high up it gets stuck
-        over = (
-            _wrists(x - c.back, out_gap, h / 2 + c.over)[0],
-            _wrists(x - c.back, out_gap, c.above)[1],
-        )
+        high = _wrists(x - c.back, out_gap, h / 2 + c.over)
         down = _wrists(x - c.back, out_gap, c.above)
+        box_on_right = privileged["world_T_box_upright"][1, 3] < 0  # world = pelvis frame
+        over = (down[0], high[1]) if box_on_right else (high[0], down[1])
         opened = (0.0, 0.0)
         return [
             Segment("over", "approach", "box_upright", *over, opened, steps["over"]),

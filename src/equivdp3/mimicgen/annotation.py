@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from equivdp3.mimicgen.exceptions import AnnotationError
+from equivdp3.spec import TASK_SPECS
 
 SubtaskKind = Literal["arm", "navigate"]
 
@@ -76,10 +77,9 @@ LOCO_MANIP_SUBTASKS: tuple[SubtaskSpec, ...] = (
     SubtaskSpec("place", "bin", "arm", ("lower", "release")),
 )
 
+_FAMILIES = {"pick_place": PICK_PLACE_SUBTASKS, "loco_manip": LOCO_MANIP_SUBTASKS}
 SUBTASKS: dict[str, tuple[SubtaskSpec, ...]] = {
-    "pick_place": PICK_PLACE_SUBTASKS,
-    "pick_place_wide": PICK_PLACE_SUBTASKS,
-    "loco_manip": LOCO_MANIP_SUBTASKS,
+    name: _FAMILIES[t.family] for name, t in TASK_SPECS.items()
 }
 
 

@@ -23,7 +23,7 @@ from equivdp3.sweep.exceptions import GridError
 ENCODERS = ("equivdp3", "pointnet", "pointnet_aug", "dgcnn", "pct", "blind")
 BLIND = "blind"  # the control without a cloud: perception probes do not apply to it
 RUNNERS = ("sync", "threaded")
-BUILTIN_GRIDS = ("paper", "cpu", "curves", "quickstart", "task1", "wide")
+BUILTIN_GRIDS = ("paper", "cpu", "curves", "quickstart", "task1", "wide", "sides")
 # options of equivdp3.mimicgen.generate.run_command (what `equivdp3 generate` takes) a
 # recipe may set; the task's dataset path is its --out
 GENERATE_KEYS = {

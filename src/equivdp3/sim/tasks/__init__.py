@@ -1,17 +1,15 @@
-"""Task registry: task name (``spec.TASKS``) -> "module:factory", imported lazily so listing
-tasks is cheap. A factory takes ``condition=`` plus the task's options and returns a ``G1Env``
-subclass.
+"""Task registry: task name -> "module:factory" (``spec.TASK_SPECS``), imported lazily so
+listing tasks is cheap. A factory takes ``condition=`` plus the task's options and returns a
+``G1Env`` subclass.
 """
 
 from __future__ import annotations
 
 import importlib
 
-FACTORIES: dict[str, str] = {
-    "pick_place": "equivdp3.sim.tasks.pick_place:make_pick_place",
-    "pick_place_wide": "equivdp3.sim.tasks.pick_place:make_pick_place_wide",
-    "loco_manip": "equivdp3.sim.tasks.loco_manip:make_loco_manip",
-}
+from equivdp3.spec import TASK_SPECS
+
+FACTORIES: dict[str, str] = {name: t.env for name, t in TASK_SPECS.items()}
 
 
 def task_factory(name: str):

@@ -37,6 +37,7 @@ from equivdp3.sim.conditions import EpisodeConditions
 from equivdp3.sim.env import EnvConfig, TaskStatus
 from equivdp3.sim.exceptions import InvalidConfig
 from equivdp3.sim.tasks.box_bin import BoxInBinEnv, check_box_ranges, make_task_env
+from equivdp3.spec import TASK_SPECS
 
 # The floor is in the cloud's crop only just above it: the bin's walls stay in view.
 _CAMERA = {"crop_min": (0.1, -0.6, -0.68), "crop_max": (1.2, 0.6, 0.8)}
@@ -95,7 +96,7 @@ class LocoManipEnv(BoxInBinEnv):
     """``equivdp3.sim.make("loco_manip", condition=...)``."""
 
     task = "loco_manip"
-    SUBGOALS = ("sg1", "sg2", "sg3", "sg4")
+    SUBGOALS = TASK_SPECS["loco_manip"].subgoals
     LIFT_SUBGOAL = "sg2"
 
     def __init__(self, config: LocoManipConfig | None = None, condition: str = "id") -> None:

@@ -24,6 +24,10 @@ palms, and the wrists' own positions tell when they meet it, so the blind contro
 86 % of ID episodes at budget 10 (docs/results/wide-task2). Measured at fixed poses, 3 seeds each: 3/3
 at every corner but (x 0.28, y 0.20, yaw -40 deg), 0/3, where the left arm runs out of
 reach (hence y up to 0.19); at x 0.30 and yaw +-40 deg 0-3/3.
+
+``pick_place_sides`` (beyond the paper) mirrors the whole layout in half the episodes, drawn
+per episode: the box on the right, the bin on the left. The robot's start pose is the same
+either way, so only the cloud tells which arm reaches over the box and where to carry it.
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ from equivdp3.sim.conditions import EpisodeConditions
 from equivdp3.sim.env import EnvConfig, TaskStatus
 from equivdp3.sim.exceptions import InvalidConfig
 from equivdp3.sim.tasks.box_bin import BoxInBinEnv, check_box_ranges, make_task_env
+from equivdp3.spec import TASK_SPECS
 
 
 @dataclass(frozen=True)
@@ -67,6 +72,8 @@ class PickPlaceConfig:
     # the episode starts with both wrists level at this pelvis-frame point (left; right
     # mirrored), above the table: the default pose's hands would sit in the table's edge
     ready_left_wrist: tuple[float, float, float] = (0.08, 0.28, 0.34)  # above the box top
+    # draw per episode (probability 1/2) the mirrored layout: box and bin swap sides
+    mirror_sides: bool = False
 
     def __post_init__(self) -> None:
         check_box_ranges(self)
@@ -84,17 +91,25 @@ class PickPlaceWideConfig(PickPlaceConfig):
     box_yaw_ood: tuple[float, float] = (0.72, 0.85)  # 41-49 deg
 
 
+@dataclass(frozen=True)
+class PickPlaceSidesConfig(PickPlaceConfig):
+    """Task 2 whose box and bin swap sides in half the episodes (module doc)."""
+
+    mirror_sides: bool = True
+
+
 class PickPlaceEnv(BoxInBinEnv):
     """``equivdp3.sim.make("pick_place", condition=...)``."""
 
     task = "pick_place"
     CONFIG = PickPlaceConfig
-    SUBGOALS = ("pick", "place")
+    SUBGOALS = TASK_SPECS["pick_place"].subgoals
 
     def __init__(self, config: PickPlaceConfig | None = None, condition: str = "id") -> None:
         self.task_config = config or self.CONFIG()
         super().__init__(self.task_config.env, condition)
         self._bind_box_and_bin()
+        self._bin_pos = self.model.body_pos[self._bin].copy()
 
     def initial_pose(self) -> np.ndarray:
         """The default pose with the arms at the ready wrist targets (100 IK iterations)."""
@@ -126,7 +141,15 @@ class PickPlaceEnv(BoxInBinEnv):
     def reset_task(self, rng: np.random.Generator, conditions: EpisodeConditions) -> dict:
         c = self.task_config
         self._box_start_z = c.table_height + c.box_size[2] / 2
-        return self._place_box(rng, conditions, self._box_start_z)
+        drawn = self._place_box(rng, conditions, self._box_start_z)
+        mirrored = c.mirror_sides and bool(rng.random() < 0.5)  # drawn last: seeds keep boxes
+        self.model.body_pos[self._bin] = self._bin_pos * (1, -1 if mirrored else 1, 1)
+        if mirrored:  # reflect the box in the robot's sagittal plane: y and yaw change sign
+            q = self.data.qpos[self._box_qadr : self._box_qadr + 7]
+            q[[1, 6]] *= -1
+            x, y, z, yaw = drawn["box_start"]
+            drawn["box_start"] = [x, -y, z, -yaw]
+        return {**drawn, "layout": "mirrored" if mirrored else "paper"}
 
     def evaluate(self) -> TaskStatus:
         c = self.task_config
@@ -159,3 +182,15 @@ class PickPlaceWideEnv(PickPlaceEnv):
 def make_pick_place_wide(condition: str = "id", **options) -> PickPlaceWideEnv:
     """Factory for ``sim.make``: as ``make_pick_place``, with the wide box-pose ranges."""
     return make_task_env(PickPlaceWideEnv, PickPlaceWideConfig, condition, options)
+
+
+class PickPlaceSidesEnv(PickPlaceEnv):
+    """``equivdp3.sim.make("pick_place_sides", condition=...)``."""
+
+    task = "pick_place_sides"
+    CONFIG = PickPlaceSidesConfig
+
+
+def make_pick_place_sides(condition: str = "id", **options) -> PickPlaceSidesEnv:
+    """Factory for ``sim.make``: as ``make_pick_place``, box and bin on either side."""
+    return make_task_env(PickPlaceSidesEnv, PickPlaceSidesConfig, condition, options)
