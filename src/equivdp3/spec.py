@@ -21,7 +21,6 @@ PHYSICS_DT = 0.005
 SUBSTEPS = 4
 
 
-
 @dataclass(frozen=True)
 class TaskSpec:
     """Everything the layers need to know about a task, registered once (``TASK_SPECS``).

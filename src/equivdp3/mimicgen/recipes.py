@@ -59,9 +59,7 @@ RECIPES: dict[str, Recipe] = {
     "pick_place_wide": Recipe("pick_place_wide", "pick_place_wide", n_sources=5, n_episodes=360),
     # beyond the paper: Task 2 with box and bin swapping sides; sources from both layouts (the
     # nearest-source selection keeps each new episode on its own layout's sources)
-    "pick_place_sides": Recipe(
-        "pick_place_sides", "pick_place_sides", n_sources=6, n_episodes=360
-    ),
+    "pick_place_sides": Recipe("pick_place_sides", "pick_place_sides", n_sources=6, n_episodes=360),
 }
 
 
