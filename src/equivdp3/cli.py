@@ -339,6 +339,36 @@ def train_cmd(
     typer.echo(f"policy: {run / 'policy'}")
 
 
+@app.command("sensitivity")
+def sensitivity_cmd(
+    run: Annotated[str, typer.Option(help="A trained run directory (config, split, policy/).")],
+    dataset: Annotated[
+        str | None, typer.Option(help="Its dataset, where it moved (default: as trained).")
+    ] = None,
+    windows: Annotated[int, typer.Option(help="Observation windows measured.")] = 64,
+    directions: Annotated[int, typer.Option(help="Random directions per window.")] = 4,
+    epsilon: Annotated[float, typer.Option(help="Step in units of each dim's spread.")] = 0.1,
+    seed: Annotated[int, typer.Option(help="Seed for windows, directions and noise.")] = 0,
+    device: Annotated[str, typer.Option(help="cpu, cuda, ...")] = "cpu",
+) -> None:
+    """How far the planned chunk moves per typical change of the cloud latent vs of the state
+    features, on the run's held-out observations: writes <run>/sensitivity.json."""
+    from equivdp3.train.sensitivity import SensitivityConfig, run_sensitivity
+
+    config = SensitivityConfig(windows=windows, directions=directions, epsilon=epsilon, seed=seed)
+    r = run_sensitivity(run, config, dataset=dataset, device=device)
+
+    def show(name):
+        v = r[name]
+        return "none (no cloud latent)" if v is None else f"{v:.4f} +- {r[name + '_se']:.4f}"
+
+    typer.echo(f"{r['encoder']}: chunk change per unit of input spread, {r['episodes']} windows")
+    typer.echo(f"  cloud latent   {show('cloud')}")
+    typer.echo(f"  state features {show('state')}")
+    if r["ratio"] is not None:
+        typer.echo(f"  cloud / state  {r['ratio']:.3f}")
+
+
 @app.command("generate")
 def generate_cmd(
     sources: Annotated[Path, typer.Option(help="Source store (recorded expert episodes).")],

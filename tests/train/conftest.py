@@ -5,7 +5,45 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))  # the synthetic dataset helper
 
+from synthetic import make_shapes_dataset  # noqa: E402
+
+from equivdp3.train import make_config, train  # noqa: E402
+
+SHAPES_POINTS = 32
+
 
 @pytest.fixture(autouse=True)
 def _one_thread(one_thread):
     """Every training test runs on one torch thread (see tests/conftest.py)."""
+
+
+@pytest.fixture(scope="session")
+def shapes_runs(tmp_path_factory):
+    """Blind and EquivDP3 planners trained on the shapes task (where the right chunk depends
+    only on the shape in view), and an unseen test store: {"blind", "equivdp3", "test"}."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    root = tmp_path_factory.mktemp("shapes")
+    train_set = make_shapes_dataset(root / "train.zarr", n_episodes=24, n_points=SHAPES_POINTS)
+    out = {
+        "test": make_shapes_dataset(
+            root / "test.zarr", n_episodes=16, n_points=SHAPES_POINTS, seed=1
+        )
+    }
+    for encoder in ("blind", "equivdp3"):
+        cfg = make_config(
+            train_set,
+            root / encoder,
+            encoder=encoder,
+            preset="cpu",
+            epochs=12,
+            batch_size=16,
+            lr=1e-3,
+            warmup_steps=10,
+            policy_overrides={"down_dims": (32, 64, 128), "step_embed_dim": 32},
+        )
+        out[encoder] = train(cfg, progress=False)
+    torch.set_num_threads(threads)
+    return out

@@ -27,7 +27,7 @@ from typing import Any
 from equivdp3.analysis.exceptions import MalformedRun, RunsNotFound
 from equivdp3.analysis.labels import EXPERT
 from equivdp3.io import read_jsonl
-from equivdp3.layout import PROBES, SNAPSHOTS
+from equivdp3.layout import PROBES, SENSITIVITY, SNAPSHOTS
 from equivdp3.records import EpisodeRecord
 
 log = logging.getLogger(__name__)
@@ -102,6 +102,19 @@ class ProbePoint(_Tally):
     records: list[EpisodeRecord] = field(default_factory=list)
 
 
+@dataclass(frozen=True)
+class Sensitivity:
+    """A run's offline sensitivity (``equivdp3 sensitivity``): chunk change per unit of
+    cloud-latent and of state-feature spread; ``cloud`` is None without a cloud latent."""
+
+    run: RunIdentity
+    cloud: float | None
+    cloud_se: float | None
+    state: float
+    state_se: float
+    episodes: str
+
+
 @dataclass
 class Collection:
     """Everything discovered: pooled evaluations plus the problems met on the way."""
@@ -112,6 +125,7 @@ class Collection:
     files_read: int
     curves: list[CurvePoint] = field(default_factory=list)
     probes: list[ProbePoint] = field(default_factory=list)
+    sensitivities: list[Sensitivity] = field(default_factory=list)
 
 
 def _load_config(path: Path) -> dict[str, Any]:
@@ -302,6 +316,7 @@ def collect_runs(root: str | Path, strict: bool = False) -> Collection:
         files_read=len(files),
         curves=_collect_curves(root, warnings, strict),
         probes=_collect_probes(root, warnings, strict),
+        sensitivities=_collect_sensitivities(root, warnings, strict),
     )
 
 
@@ -393,6 +408,35 @@ def _collect_probes(root: Path, warnings: list[str], strict: bool) -> list[Probe
             ProbePoint(identity, first.policy_id, probe, first.condition, list(unique.values()))
         )
     return points
+
+
+def _collect_sensitivities(root: Path, warnings: list[str], strict: bool) -> list[Sensitivity]:
+    """``RUN/sensitivity.json`` of trained runs."""
+    out = []
+    for path in sorted(root.glob(f"**/{SENSITIVITY}")):
+        try:
+            if not (path.parent / "config.json").is_file():
+                raise MalformedRun("a sensitivity needs its run's config.json beside it", path)
+            identity = _identity(path.parent / "config.json", path, root)
+            try:
+                d = json.loads(path.read_text())
+                out.append(
+                    Sensitivity(
+                        identity,
+                        d["cloud"],
+                        d["cloud_se"],
+                        float(d["state"]),
+                        float(d["state_se"]),
+                        d["episodes"],
+                    )
+                )
+            except (OSError, json.JSONDecodeError, KeyError, TypeError, ValueError) as err:
+                raise MalformedRun(f"not a sensitivity result ({err!r})", path) from None
+        except MalformedRun as err:
+            if strict:
+                raise
+            warnings.append(f"skipped {path.relative_to(root)}: {err}")
+    return out
 
 
 def _warn_ambiguous(evaluations: list[Evaluation], warnings: list[str]) -> None:

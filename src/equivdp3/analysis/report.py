@@ -600,6 +600,7 @@ def build_report(
         *_section_subgoals(res),
         *_section_failures(res),
         *_section_probes(res),
+        *_section_sensitivity(res),
         *_section_curves(res, curve_figs, out),
         *_section_latency(res),
         *_section_lengths(res),
@@ -731,6 +732,40 @@ def _section_probes(res: Results) -> list[str]:
     if unmatched:
         lines += [f"{unmatched} probed evaluation(s) have no plain evaluation to compare with.", ""]
     return lines
+
+
+def _section_sensitivity(res: Results) -> list[str]:
+    """The offline measure beside the probes: does the plan move with the cloud at all?"""
+    found = res.collection.sensitivities
+    if not found:
+        return []
+
+    def fmt(v, se):
+        return "-" if v is None else f"{v:.3f} +- {se:.3f}"
+
+    rows = [
+        [
+            task_label(s.run.task),
+            f"{encoder_label(s.run.encoder)} n={s.run.n_demo} seed {s.run.seed}",
+            fmt(s.cloud, s.cloud_se),
+            fmt(s.state, s.state_se),
+            "-" if s.cloud is None or not s.state else f"{s.cloud / s.state:.2f}",
+            s.episodes,
+        ]
+        for s in sorted(found, key=lambda s: str(s.run))
+    ]
+    headers = ["task", "policy", "cloud", "state", "cloud / state", "windows from"]
+    return [
+        "## Cloud sensitivity (offline)",
+        "",
+        "`equivdp3 sensitivity`: on logged observation windows, the change of the executed "
+        "chunk (RMS, normalised command units) per unit step of the cloud latent and of the "
+        "state features, each step a fixed fraction of every dimension's spread, with the "
+        "DDIM noise held fixed (mean +- standard error over windows). A planner that ignores "
+        "its cloud has a cloud sensitivity near zero; the blind control has no cloud latent.",
+        "",
+        markdown_table(headers, rows),
+    ]
 
 
 def _section_curves(res: Results, figures: list[Path], out: Path) -> list[str]:

@@ -276,27 +276,33 @@ class DP3Planner(nn.Module):
     ) -> torch.Tensor:
         """DDIM from seeded noise. points (B, T_obs, N, 3), state (B, T_obs, S) ->
         executed steps (B, T_act, A) in raw units (or the whole (B, H, A) window)."""
-        _, scheduler = self._schedulers()
         c = self.config
         was_training = self.training
         self.eval()
         cond = self.condition(points, state)
-        net = self._fast_unet if self._fast_unet is not None else self.unet
-        dtype = torch.bfloat16 if self.precision == "bf16" else torch.float32
-        b = cond.shape[0]
         gen = generator if generator is not None else self._generator
-        x = torch.randn((b, c.horizon, c.action_dim), generator=gen, dtype=torch.float32)
-        x = x.to(self.device)
-        scheduler.set_timesteps(c.num_inference_steps)
-        cond_n = cond.to(dtype)
-        for k in scheduler.timesteps:
-            out = net(x.to(dtype), k.to(self.device), cond_n).float()
-            x = scheduler.step(out, k, x, eta=0.0).prev_sample
-        x = self.action_normalizer.unnormalize(x)
+        noise = torch.randn(
+            (cond.shape[0], c.horizon, c.action_dim), generator=gen, dtype=torch.float32
+        )
+        x = self.action_normalizer.unnormalize(self.denoise(cond, noise.to(self.device)))
         self.train(was_training)
         if return_window:
             return x
         return x[:, c.action_start : c.action_start + c.n_action_steps]
+
+    @torch.inference_mode()
+    def denoise(self, cond: torch.Tensor, noise: torch.Tensor) -> torch.Tensor:
+        """The DDIM chain (deterministic, eta = 0) from ``noise`` (B, H, A) under ``cond``
+        (B, C) to the normalised window: what ``sample`` and the sensitivity measure share."""
+        _, scheduler = self._schedulers()
+        net = self._fast_unet if self._fast_unet is not None else self.unet
+        dtype = torch.bfloat16 if self.precision == "bf16" else torch.float32
+        scheduler.set_timesteps(self.config.num_inference_steps)
+        x, cond_n = noise, cond.to(dtype)
+        for k in scheduler.timesteps:
+            out = net(x.to(dtype), k.to(self.device), cond_n).float()
+            x = scheduler.step(out, k, x, eta=0.0).prev_sample
+        return x
 
     # ---------------------------------------------------------------- save / load
     def num_parameters(self, module: nn.Module | None = None) -> int:
