@@ -113,12 +113,15 @@ def test_claims_on_paper_numbers(paper_report):
     _, report, summary = paper_report
     verdict = {c["claim"]: c["verdict"] for c in summary["claims"]}
     assert verdict["EquivDP3 leads the low-data aggregate"] == "reproduced"
-    assert verdict["all encoders converge at 50-100 demos"] == "reproduced"
     assert verdict["blind gap significant at n=5, 10 on Task 2 (ID)"] == "reproduced"
-    assert verdict["no blind gap at n=50, 100 on Task 2 (ID): a ceiling"] == "reproduced"
     assert verdict["encoder latency overhead < 1 ms"] == "reproduced"
     assert verdict["every encoder within the 160 ms chunk budget"] == "reproduced"
-    assert verdict["EquivDP3 has the smallest ID -> OOD drop on Task 1 at n=100"] == "reproduced"
+    # Under the one rule the paper's own numbers leave three claims within their noise: a
+    # high-data pair interval reaches 14.2 (margin 12), the n = 50 blind gap -2 +- 8 may be
+    # 10, and the Task 1 OOD drop 12 vs PointNet+Aug's 15 is inside +-11.7.
+    assert verdict["all encoders converge at 50-100 demos"] == "inconclusive"
+    assert verdict["no blind gap at n=50, 100 on Task 2 (ID): a ceiling"] == "inconclusive"
+    assert verdict["EquivDP3 has the smallest ID -> OOD drop on Task 1 at n=100"] == "inconclusive"
     assert verdict["EquivDP3's encoder is neither the largest nor the smallest"] == "reproduced"
     assert verdict["at matched success no encoder wins by moving faster"] == "reproduced"
     sg = [v for k, v in verdict.items() if "SG1" in k or "SG2" in k]

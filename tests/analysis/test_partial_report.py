@@ -29,14 +29,14 @@ def test_report_on_partial_tree_with_figures(tree, tmp_path):
     assert cam["verdict"] == "reproduced" and "+2.0 vs PointNet +30.0" in cam["ours"]
     lead = verdict["EquivDP3 leads the low-data aggregate"]
     # 80 vs 70 of 100 episodes: a lead, but within the combined Wilson half-widths (~12)
-    assert lead["verdict"] == "not reproduced" and "1/8 cells" in lead["ours"]
-    assert "within noise" in lead["ours"]
+    assert lead["verdict"] == "inconclusive" and "1/8 cells" in lead["ours"]
+    assert "+10.0 +- 11.8" in lead["ours"] and "effects beyond 11.8 points" in lead["ours"]
     assert verdict["all encoders converge at 50-100 demos"]["verdict"] == "not measured"
     assert verdict["blind gap significant at n=5, 10 on Task 2 (ID)"]["verdict"] == "not measured"
-    # CPU latencies: overhead +5 ms, over the 160 ms budget: honestly not reproduced.
-    assert verdict["encoder latency overhead < 1 ms"]["verdict"] == "not reproduced"
-    assert verdict["the encoder is not the slow part of a chunk"]["verdict"] == "reproduced"
-    assert verdict["every encoder within the 160 ms chunk budget"]["verdict"] == "not reproduced"
+    # overhead +5 ms over 300 chunks each (notch +-1.3 ms): clearly over 1 ms, and 1.2 s
+    # clearly over the 160 ms budget
+    assert verdict["encoder latency overhead < 1 ms"]["verdict"] == "contradicted"
+    assert verdict["every encoder within the 160 ms chunk budget"]["verdict"] == "contradicted"
 
     for stem in ("success_vs_demos", "subgoals_pick_place", "drop_camera", "latency"):
         for ext in ("png", "pdf"):
@@ -70,8 +70,8 @@ def test_matched_success_lengths(tree, tmp_path):
     assert ours["mean"] == pytest.approx(0.96 * 900 + 0.04 * 1800)
     assert ours["mean_success"] == pytest.approx(900) and ours["mean_failure"] == 1800
     claim = next(c for c in summary["claims"] if c["claim"].startswith("at matched success"))
-    # 900 vs 1000: a range of 10.5% of the mean, above the 10% criterion.
-    assert claim["verdict"] == "not reproduced" and "900-1000 steps" in claim["ours"]
+    # 900 vs 1000 exactly (no spread): 10.5% of the mean, outside the 10% margin.
+    assert claim["verdict"] == "contradicted" and "900-1000 steps" in claim["ours"]
     wider = tmp_path / "wide"
     build_report(tree.root, wider, figures=False, match_tolerance=50)
     summary = json.loads((wider / "summary.json").read_text())

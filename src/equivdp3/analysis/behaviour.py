@@ -54,6 +54,8 @@ class Latency:
     chunks: int
     episodes: int
     excluded_episodes: int  # episodes from multi-environment runs, not used
+    ci_ms: float  # 95 % half-width of the median: 1.57 IQR / sqrt(chunks) (McGill's notch)
+    presets: tuple[str, ...]  # the planner presets the chunks came from
 
 
 def latencies(collection: Collection) -> dict[str, Latency]:
@@ -61,6 +63,7 @@ def latencies(collection: Collection) -> dict[str, Latency]:
     chunks: dict[str, list[float]] = {}
     episodes: dict[str, int] = {}
     excluded: dict[str, int] = {}
+    presets: dict[str, set[str]] = {}
     for ev in collection.evaluations:
         enc = ev.run.encoder
         for r in ev.records:
@@ -70,9 +73,11 @@ def latencies(collection: Collection) -> dict[str, Latency]:
             if r.chunk_latency_ms:
                 chunks.setdefault(enc, []).extend(float(x) for x in r.chunk_latency_ms)
                 episodes[enc] = episodes.get(enc, 0) + 1
+                presets.setdefault(enc, set()).add(ev.run.preset or "unknown")
     out = {}
     for enc in order_encoders(chunks):
         vals = chunks[enc]
+        iqr = quantile(vals, 0.75) - quantile(vals, 0.25)
         out[enc] = Latency(
             enc,
             median(vals),
@@ -81,6 +86,8 @@ def latencies(collection: Collection) -> dict[str, Latency]:
             len(vals),
             episodes[enc],
             excluded.get(enc, 0),
+            1.57 * iqr / len(vals) ** 0.5,
+            tuple(sorted(presets[enc])),
         )
     return out
 

@@ -3,7 +3,8 @@
 A cell with one training run reports that run's pooled success p and the Wilson half-width of
 its pooled counts, exactly as the paper's table. With several training runs (seeds) the cell's
 value is the unweighted mean of the runs' success rates, its spread the sample standard
-deviation across runs, and its Wilson half-width that of all episodes pooled.
+deviation across runs, and its Wilson half-width that of all episodes pooled; comparisons use
+``noise_pct``, which adds the between-seed spread to it.
 """
 
 from __future__ import annotations
@@ -59,6 +60,15 @@ class Cell:
     @property
     def sd_pct(self) -> float | None:
         return sample_sd(self.per_run_pct)
+
+    @property
+    def noise_pct(self) -> float:
+        """The cell's 95 % half-width for comparisons: the pooled Wilson half-width, widened
+        by the between-seed spread (1.96 sd / sqrt(runs)) where several runs trained it."""
+        sd = self.sd_pct
+        if sd is None:
+            return self.half_width_pct
+        return (self.half_width_pct**2 + (1.96 * sd / self.replicates**0.5) ** 2) ** 0.5
 
     @property
     def records(self) -> list[EpisodeRecord]:

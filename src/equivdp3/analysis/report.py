@@ -15,8 +15,8 @@ from equivdp3.analysis.aggregates import mean_drop_per_encoder
 from equivdp3.analysis.cells import CellKey
 from equivdp3.analysis.collect import collect_runs, curve_cpu_hours, curve_sort_key
 from equivdp3.analysis.compare import (
-    NOT_MEASURED,
     REPRODUCED,
+    VERDICTS,
     blind_comparison,
     cell_comparison,
     claims,
@@ -377,12 +377,17 @@ def _section_comparison(res: Results) -> list[str]:
     lines = [
         "## Comparison with the paper",
         "",
-        "Criterion: a claim is **reproduced** only when our logs contain the cells it needs "
-        "and our numbers meet the criterion written beside it; **not reproduced** when the "
-        "cells exist and the numbers do not meet it; **not measured** when our logs lack the "
-        "cells. Where only some of the cells exist, the evidence says how many were used. "
-        "Our setting differs from the paper's (MuJoCo on CPU instead of IsaacLab on GPU), so "
-        "absolute latencies are not comparable; the latency claims are about differences.",
+        "One rule for every claim. Each becomes effects in the paper's direction, each with "
+        "its 95 % interval (success: Wilson half-widths, widened by the spread between "
+        "training seeds where a cell has several, combined in quadrature; latency: the "
+        "medians' notches, 1.57 IQR / sqrt(n)). A claim that one thing is larger is "
+        "**reproduced** when every interval lies above zero, *contradicted* when one lies "
+        "below, *inconclusive* otherwise (the evidence gives the smallest effect the data "
+        "could detect). A claim of no difference is reproduced only when every interval lies "
+        "inside its margin, contradicted when one lies wholly outside it. *Not measured*: our "
+        "logs lack the cells; where only some exist, the evidence says how many were used. "
+        "Latency claims count only paper-preset planners, the sizes the paper's claims are "
+        "about.",
         "",
     ]
     rows = [
@@ -396,13 +401,8 @@ def _section_comparison(res: Results) -> list[str]:
         for c in cl
     ]
     lines += [markdown_table(["claim", "paper", "criterion", "ours", "verdict"], rows, left=5)]
-    n_rep = sum(c.verdict == REPRODUCED for c in cl)
-    n_nm = sum(c.verdict == NOT_MEASURED for c in cl)
-    lines += [
-        f"{n_rep} of {len(cl)} claims reproduced, {len(cl) - n_rep - n_nm} not "
-        f"reproduced, {n_nm} not measured.",
-        "",
-    ]
+    counts = ", ".join(f"{sum(c.verdict == v for c in cl)} {v}" for v in VERDICTS)
+    lines += [f"{len(cl)} claims: {counts}.", ""]
     agg_rows = []
     for enc in order_encoders(set(paper.LOW_DATA_AGGREGATE) | set(res.aggregates)):
         if not is_sighted(enc):
