@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "equivdp3"
-BASE = {"spec", "io", "records", "layout", "machine", "stamp", "__version__"}
+BASE = {"spec", "geometry", "io", "records", "layout", "machine", "stamp", "__version__"}
 ALLOWED = {
     **{name: BASE for name in BASE},
     "perception": BASE,
@@ -25,7 +25,10 @@ ALLOWED = {
     "eval": BASE | {"sim", "experts", "policy", "perception", "robot"},
     "sweep": BASE | {"data", "eval", "mimicgen", "train", "analysis"},
 }
-LIGHT = {"spec", "io", "records", "layout", "machine", "stamp", "perception", "data", "analysis"}
+LIGHT = {
+    *("spec", "geometry", "io", "records", "layout", "machine", "stamp"),
+    *("perception", "data", "analysis"),
+}
 NEVER = {  # third-party stacks a layer must not load
     "torch": LIGHT | {"robot", "sim", "experts"},
     "mujoco": LIGHT | {"encoders", "policy", "train"},

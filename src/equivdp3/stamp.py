@@ -2,9 +2,9 @@
 
 ``code``: the package version, and where it runs from a git checkout the commit and whether
 the package sources differ from it (``dirty``). ``sim``: a hash of the simulation and task
-definitions (the sources of ``sim/``, ``robot/`` and ``experts/``; the robot model and the
-locomotion policy are pinned by the ``holosoma`` package versions), so results of two
-simulation versions are never mixed unnoticed. ``machine``: CPU model and the flags that
+definitions (the sources of ``sim/``, ``robot/``, ``experts/``, ``geometry.py`` and
+``spec.py``; the robot model and the locomotion policy are pinned by the ``holosoma``
+package versions), so results of two simulation versions are never mixed unnoticed. ``machine``: CPU model and the flags that
 pick fast paths; ``packages``: versions of the libraries whose numerics the results depend
 on.
 """
@@ -22,7 +22,7 @@ from equivdp3 import __version__
 from equivdp3.machine import cpu_info
 
 PACKAGE = Path(__file__).resolve().parent
-SIM_DEFINITION = ("sim", "robot", "experts")
+SIM_DEFINITION = ("sim", "robot", "experts", "geometry.py", "spec.py")
 PACKAGES = (
     "torch",
     "mujoco",
@@ -66,7 +66,8 @@ def code() -> dict[str, Any]:
 @cache
 def sim_hash() -> str:
     h = hashlib.sha256()
-    files = sorted(p for d in SIM_DEFINITION for p in (PACKAGE / d).rglob("*.py"))
+    paths = [PACKAGE / name for name in SIM_DEFINITION]
+    files = sorted(q for p in paths for q in ([p] if p.is_file() else p.rglob("*.py")))
     for path in files:
         h.update(str(path.relative_to(PACKAGE)).encode())
         h.update(path.read_bytes())

@@ -6,13 +6,8 @@ import numpy as np
 import pytest
 
 from equivdp3.experts.exceptions import ExpertError
-from equivdp3.experts.loco_manip import (
-    LocoManipExpert,
-    LocoManipExpertConfig,
-    Navigate,
-    planar_of,
-    planar_T,
-)
+from equivdp3.experts.loco_manip import LocoManipExpert, LocoManipExpertConfig, Navigate
+from equivdp3.geometry import planar, planar_T
 from equivdp3.spec import Command
 
 
@@ -41,11 +36,11 @@ def test_navigation_goals_retarget_with_their_frame():
     expert = LocoManipExpert(_FakeEnv(_priv(box)))
     approach = Navigate("approach", "approach", "box_upright", planar_T(-0.45, 0.0, 0.0))
     goal = expert.goal_pose(approach, _priv(box))
-    np.testing.assert_allclose(goal, planar_of(box @ planar_T(-0.45, 0, 0)), atol=1e-12)
+    np.testing.assert_allclose(goal, planar(box @ planar_T(-0.45, 0, 0)), atol=1e-12)
     # re-targeting: moving the box by T moves the stance by the same T
     T = planar_T(0.1, -0.3, 0.4)
     moved = expert.goal_pose(approach, _priv(T @ box))
-    np.testing.assert_allclose(moved, planar_of(T @ box @ planar_T(-0.45, 0, 0)), atol=1e-12)
+    np.testing.assert_allclose(moved, planar(T @ box @ planar_T(-0.45, 0, 0)), atol=1e-12)
 
 
 def test_carry_stance_puts_the_held_box_on_its_goal():
@@ -58,7 +53,7 @@ def test_carry_stance_puts_the_held_box_on_its_goal():
     goal = planar_T(*expert.goal_pose(carry, priv))
     box_at_goal = goal @ pelvis_T_box
     np.testing.assert_allclose(
-        planar_of(box_at_goal), planar_of(priv["world_T_bin"] @ carry.frame_T_goal), atol=1e-9
+        planar(box_at_goal), planar(priv["world_T_bin"] @ carry.frame_T_goal), atol=1e-9
     )
 
 

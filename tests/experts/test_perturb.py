@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from equivdp3 import geometry as tf
 from equivdp3.experts.perturb import Perturbation, PerturbedPolicy
-from equivdp3.sim import transforms as tf
 from equivdp3.spec import Command as C
 
 

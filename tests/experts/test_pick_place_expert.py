@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from equivdp3.sim import transforms as tf
+from equivdp3 import geometry as tf
 from equivdp3.spec import COMMAND_DIM
 
 pytest.importorskip("mujoco")

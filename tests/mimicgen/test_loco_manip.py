@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from equivdp3.geometry import planar
 from equivdp3.mimicgen import retarget as rt
 from equivdp3.mimicgen.annotation import subtasks_for
 from equivdp3.mimicgen.config import EpisodeConfig
@@ -46,15 +47,15 @@ def test_stance_goals_in_the_source_scene_are_the_source_stances(source, env):
     world_T_box_src = source.frame_pose("box_upright", span.start)
     for name, _start, stop in span.segments:
         nav = walker.retargeted(name, "box_upright", source, world_T_box_src, stop)
-        goal = rt.planar(priv["world_T_box_upright"] @ nav.frame_T_goal)
-        np.testing.assert_allclose(goal, rt.planar(source.world_T_pelvis[stop - 1]), atol=1e-5)
+        goal = planar(priv["world_T_box_upright"] @ nav.frame_T_goal)
+        np.testing.assert_allclose(goal, planar(source.world_T_pelvis[stop - 1]), atol=1e-5)
     carry = source.span("carry")
     name, _start, stop = carry.segments[0]
     nav = walker.retargeted(name, "bin", source, source.frame_pose("bin", carry.start), stop)
     assert nav.moved == "box"  # the carried box is aimed over the bin, as the source's was
-    box_goal = rt.planar(priv["world_T_bin"] @ nav.frame_T_goal)
+    box_goal = planar(priv["world_T_bin"] @ nav.frame_T_goal)
     np.testing.assert_allclose(
-        box_goal, rt.planar(source.frame_pose("box_upright", stop - 1)), atol=1e-5
+        box_goal, planar(source.frame_pose("box_upright", stop - 1)), atol=1e-5
     )
 
 
@@ -71,8 +72,8 @@ def test_attempts_in_the_source_scene_and_a_new_scene_succeed(source, env):
     )
     walk = next(s for s in same.subtasks if s["name"] == "walk_to_box")
     reached = same.states[walk["stop"]]
-    src_stance = rt.planar(source.world_T_pelvis[source.span("walk_to_box").stop - 1])
-    pose = rt.planar(rt.world_T_pelvis_from_state(reached[None]))[0]
+    src_stance = planar(source.world_T_pelvis[source.span("walk_to_box").stop - 1])
+    pose = planar(rt.world_T_pelvis_from_state(reached[None]))[0]
     # the walk reaches the source's stance up to the walking controller's precision (its
     # engage step can run to the step limit a few cm off; the arms absorb that)
     assert np.hypot(*(pose[:2] - src_stance[:2])) < 0.15

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from equivdp3.geometry import inv_T, planar
 from equivdp3.mimicgen import retarget as rt
 from equivdp3.mimicgen.annotation import SubtaskSpec, annotate
 from equivdp3.mimicgen.exceptions import AnnotationError
@@ -34,15 +35,6 @@ def _random_commands(rng, t):
         q = cmds[:, sl] / np.linalg.norm(cmds[:, sl], axis=1, keepdims=True)
         cmds[:, sl] = np.where(q[:, :1] < 0, -q, q)
     return cmds
-
-
-def test_inverse_and_pose_round_trip():
-    rng = np.random.default_rng(0)
-    a_T_b = _random_T(rng, 6)
-    np.testing.assert_allclose(
-        a_T_b @ rt.inv(a_T_b), np.broadcast_to(np.eye(4), (6, 4, 4)), atol=1e-12
-    )
-    np.testing.assert_allclose(rt.pose_to_T(rt.T_to_pose(a_T_b)), a_T_b, atol=1e-12)
 
 
 def test_identity_unchanged_object_gives_source_targets():
@@ -88,7 +80,7 @@ def test_equivariance_rigid_motion_of_the_object_moves_the_targets():
     g = _random_T(rng)
     moved = rt.retarget(g @ world_T_obj_src, world_T_obj_src, world_T_eef)
     np.testing.assert_allclose(
-        rt.inv(g @ world_T_obj_src) @ moved, rt.inv(world_T_obj_src) @ world_T_eef, atol=1e-10
+        inv_T(g @ world_T_obj_src) @ moved, inv_T(world_T_obj_src) @ world_T_eef, atol=1e-10
     )
 
 
@@ -101,9 +93,9 @@ def test_stance_retarget_moves_with_a_planar_motion():
     g[:3, :3] = Rotation.from_euler("z", yaw).as_matrix()
     g[:2, 3] = dx, dy
     same = rt.retarget_stance(world_T_obj, world_T_obj, world_T_pelvis)
-    np.testing.assert_allclose(same, rt.planar(world_T_pelvis), atol=1e-12)
+    np.testing.assert_allclose(same, planar(world_T_pelvis), atol=1e-12)
     moved = rt.retarget_stance(g @ world_T_obj, world_T_obj, world_T_pelvis)
-    np.testing.assert_allclose(moved, rt.planar(g @ world_T_pelvis), atol=1e-12)
+    np.testing.assert_allclose(moved, planar(g @ world_T_pelvis), atol=1e-12)
 
 
 def test_interpolation_ends_and_pose_distance():

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from equivdp3 import geometry as tf
 from equivdp3.robot import g1
-from equivdp3.sim import transforms as tf
 
 pytest.importorskip("pink")
 from equivdp3.robot import ik as ik_mod  # noqa: E402

@@ -9,7 +9,7 @@ pytest.importorskip("mujoco")
 pytest.importorskip("pink")
 
 import equivdp3.sim as sim  # noqa: E402
-from equivdp3.sim import transforms as tf  # noqa: E402
+from equivdp3 import geometry as tf  # noqa: E402
 from equivdp3.sim.exceptions import InvalidConfig  # noqa: E402
 from equivdp3.spec import Command, State  # noqa: E402
 

@@ -37,28 +37,14 @@ from typing import Any, Literal
 
 import numpy as np
 
+from equivdp3 import geometry as tf
 from equivdp3.experts.exceptions import ExpertError
 from equivdp3.experts.segments import Segment, SegmentExpert, make_command
-from equivdp3.sim import transforms as tf
 from equivdp3.spec import Command
 
 HAND_RADIUS = 0.05  # the hand collision capsule
 CAPSULE_AHEAD = 0.075  # capsule centre ahead of the wrist link origin along its x axis
 OPEN = (0.0, 0.0)  # hands stay open in Task 1: the palms squeeze the box
-
-
-def planar_T(x: float, y: float, yaw: float) -> np.ndarray:
-    """A 4x4 transform for a planar pose (x, y, yaw)."""
-    return tf.make_T([x, y, 0.0], tf.rot_z(yaw))
-
-
-def planar_of(a_T_b: np.ndarray) -> np.ndarray:
-    """(x, y, yaw) of a 4x4 transform (its heading about z)."""
-    return np.array([a_T_b[0, 3], a_T_b[1, 3], tf.yaw_of(a_T_b[:3, :3])])
-
-
-def wrap(angle: float) -> float:
-    return float((angle + np.pi) % (2 * np.pi) - np.pi)
 
 
 @dataclass(frozen=True)
@@ -156,7 +142,7 @@ class LocoManipExpert(SegmentExpert):
         c = self.config
         half_y = privileged["box_size"][1] / 2 + HAND_RADIUS
         grip = half_y - c.squeeze
-        carry_T = planar_T(0, -c.carry_short, np.pi / 2)  # the box's goal in the bin frame
+        carry_T = tf.planar_T(0, -c.carry_short, np.pi / 2)  # the box's goal in the bin frame
         x = -CAPSULE_AHEAD
         lx, ly, lz = c.ready
 
@@ -166,20 +152,24 @@ class LocoManipExpert(SegmentExpert):
         return [
             Segment("ready", "approach", "pelvis", *_wrists(lx, ly, lz), OPEN, 25),
             Navigate(
-                "approach", "approach", "box_upright", planar_T(-c.stance_far, 0, 0), max_steps=400
+                "approach",
+                "approach",
+                "box_upright",
+                tf.planar_T(-c.stance_far, 0, 0),
+                max_steps=400,
             ),
             Navigate(
                 "engage",
                 "approach",
                 "box_upright",
-                planar_T(-c.stance_grasp, 0, 0),
+                tf.planar_T(-c.stance_grasp, 0, 0),
                 max_speed=0.25,
                 max_steps=300,
             ),
             wrists("pregrasp", "grasp", "box_upright", half_y + c.pre, 0.0, 40),
             wrists("squeeze", "grasp", "box_upright", grip, 0.0, 40, hold=5),
             wrists("lift", "grasp", "box_upright", grip, c.lift, 40, hold=10),
-            Navigate("back_off", "carry", "pelvis", planar_T(-c.back_off, 0, 0), max_steps=200),
+            Navigate("back_off", "carry", "pelvis", tf.planar_T(-c.back_off, 0, 0), max_steps=200),
             Navigate("carry", "carry", "bin", carry_T, moved="box", max_speed=0.35),
             wrists("lower", "place", "box_upright", grip, -c.lower, 40, 10, -c.reach),
             wrists(
@@ -221,7 +211,7 @@ class LocoManipExpert(SegmentExpert):
     def _begin_navigation(self, seg: Navigate, priv) -> None:
         self._turn_anchor = None
         if seg.frame == "pelvis":
-            self._frozen_T = planar_T(*planar_of(priv["world_T_pelvis"]))
+            self._frozen_T = tf.planar_T(*tf.planar(priv["world_T_pelvis"]))
 
     def goal_pose(self, seg: Navigate, priv) -> np.ndarray:
         """The pelvis goal (x, y, yaw) in the world for a navigation segment now."""
@@ -232,8 +222,8 @@ class LocoManipExpert(SegmentExpert):
         world_T_goal = world_T_frame @ seg.frame_T_goal
         if seg.moved == "box":  # the box in hand, planar, in the pelvis frame, now
             pelvis_T_box = tf.inv_T(priv["world_T_pelvis"]) @ priv["world_T_box_upright"]
-            world_T_goal = world_T_goal @ tf.inv_T(planar_T(*planar_of(pelvis_T_box)))
-        return planar_of(world_T_goal)
+            world_T_goal = world_T_goal @ tf.inv_T(tf.planar_T(*tf.planar(pelvis_T_box)))
+        return tf.planar(world_T_goal)
 
     def _navigate(self, seg: Navigate, priv) -> tuple[np.ndarray, bool]:
         """(vx, vy, wz) towards the goal and whether the segment is finished.
@@ -245,7 +235,7 @@ class LocoManipExpert(SegmentExpert):
         """
         c = self.config
         goal = self.goal_pose(seg, priv)
-        pose = planar_of(priv["world_T_pelvis"])
+        pose = tf.planar(priv["world_T_pelvis"])
         heading = tf.rot_z(pose[2])[:2, :2]
         if self._stance_offset is None:  # pelvis minus feet midpoint (pelvis frame), standing
             self._stance_offset = heading.T @ (pose[:2] - priv["world_p_feet"][:2])
@@ -253,7 +243,7 @@ class LocoManipExpert(SegmentExpert):
             pose[:2] = priv["world_p_feet"][:2] + heading @ self._stance_offset
         delta = goal[:2] - pose[:2]
         dist = float(np.hypot(*delta))
-        yaw_err = wrap(goal[2] - pose[2])
+        yaw_err = tf.wrap_angle(goal[2] - pose[2])
         if self._nav_steps + 1 >= seg.max_steps:
             return np.zeros(3), True
         tolerance, settled = c.tolerance, c.settled
@@ -265,7 +255,7 @@ class LocoManipExpert(SegmentExpert):
                 self._standing = 0
             return np.zeros(3), False
         if dist > c.far_distance:
-            bearing_err = wrap(np.arctan2(delta[1], delta[0]) - pose[2])
+            bearing_err = tf.wrap_angle(np.arctan2(delta[1], delta[0]) - pose[2])
             wz = np.clip(c.gain_bearing * bearing_err, -c.max_turn_rate, c.max_turn_rate)
             if np.cos(bearing_err) < 0.5:  # turning on the spot: the gait drifts (0.4 m over a
                 # 2 rad turn, into the shelf), so hold the spot where the turn began

@@ -21,7 +21,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from equivdp3.sim import transforms as tf
+from equivdp3 import geometry as tf
 from equivdp3.spec import Command
 
 C = Command

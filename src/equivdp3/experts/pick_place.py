@@ -27,9 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from equivdp3 import geometry as tf
 from equivdp3.experts.exceptions import ExpertError
 from equivdp3.experts.segments import Segment, SegmentExpert
-from equivdp3.sim import transforms as tf
 
 HAND_RADIUS = 0.05  # the hand collision capsule
 CAPSULE_AHEAD = 0.075  # capsule centre ahead of the wrist link origin along its x axis

@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from equivdp3 import geometry as tf
 from equivdp3.experts.exceptions import ExpertError
-from equivdp3.sim import transforms as tf
 from equivdp3.spec import COMMAND_DIM, Command
 
 C = Command

@@ -24,8 +24,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from equivdp3.experts.loco_manip import LocoManipExpert, Navigate, planar_T
-from equivdp3.mimicgen import retarget as rt
+from equivdp3.experts.loco_manip import LocoManipExpert, Navigate
+from equivdp3.geometry import inv_T, planar, planar_T
 from equivdp3.mimicgen.exceptions import AnnotationError
 from equivdp3.spec import Command
 
@@ -34,8 +34,8 @@ C = Command
 
 def stance_goal(world_T_obj_src: np.ndarray, world_T_moved_src_end: np.ndarray) -> np.ndarray:
     """``frame_T_goal``: the source's final stance (planar) relative to its reference object."""
-    world_T_obj = planar_T(*rt.planar(world_T_obj_src))
-    return rt.inv(world_T_obj) @ planar_T(*rt.planar(world_T_moved_src_end))
+    world_T_obj = planar_T(*planar(world_T_obj_src))
+    return inv_T(world_T_obj) @ planar_T(*planar(world_T_moved_src_end))
 
 
 class StanceWalker(LocoManipExpert):

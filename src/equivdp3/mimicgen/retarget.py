@@ -14,65 +14,18 @@ moved (Task 1) or swayed is accounted for at every step. With the object where i
 pelvis where it was, the source command comes back unchanged; a rigid motion ``g`` of the
 object moves every world target by the same ``g``.
 
-All transforms are 4x4 (``a_T_b`` maps points from b to a), batched over leading axes.
+All transforms are 4x4 (``a_T_b`` maps points from b to a, ``equivdp3.geometry``), batched
+over leading axes.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from equivdp3.spec import Command, State, canonical_quat
+from equivdp3.geometry import T_to_pose, inv_T, planar, pose_to_T
+from equivdp3.spec import Command, State
 
 C = Command
-
-
-def inv(a_T_b: np.ndarray) -> np.ndarray:
-    """``b_T_a`` for one or a batch (..., 4, 4) of rigid transforms."""
-    a_T_b = np.asarray(a_T_b, dtype=np.float64)
-    rot_t = np.swapaxes(a_T_b[..., :3, :3], -1, -2)
-    out = np.zeros_like(a_T_b)
-    out[..., :3, :3] = rot_t
-    out[..., :3, 3] = -np.einsum("...ij,...j->...i", rot_t, a_T_b[..., :3, 3])
-    out[..., 3, 3] = 1.0
-    return out
-
-
-def quat_to_mat(q: np.ndarray) -> np.ndarray:
-    """(..., 4) wxyz quaternions -> (..., 3, 3) rotation matrices."""
-    q = np.asarray(q, dtype=np.float64)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    rows = [
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ]
-    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
-
-
-def mat_to_quat(rot: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) rotation matrices -> (..., 4) canonical wxyz quaternions (w >= 0)."""
-    from scipy.spatial.transform import Rotation
-
-    rot = np.asarray(rot, dtype=np.float64)
-    flat = Rotation.from_matrix(rot.reshape(-1, 3, 3)).as_quat(scalar_first=True)
-    return canonical_quat(flat.reshape(*rot.shape[:-2], 4))
-
-
-def pose_to_T(pose7: np.ndarray) -> np.ndarray:
-    """(..., 7) (x, y, z, qw, qx, qy, qz) -> (..., 4, 4)."""
-    pose7 = np.asarray(pose7, dtype=np.float64)
-    out = np.zeros((*pose7.shape[:-1], 4, 4))
-    out[..., :3, :3] = quat_to_mat(pose7[..., 3:7])
-    out[..., :3, 3] = pose7[..., :3]
-    out[..., 3, 3] = 1.0
-    return out
-
-
-def T_to_pose(a_T_b: np.ndarray) -> np.ndarray:
-    """(..., 4, 4) -> (..., 7) with canonical quaternions."""
-    a_T_b = np.asarray(a_T_b, dtype=np.float64)
-    return np.concatenate([a_T_b[..., :3, 3], mat_to_quat(a_T_b[..., :3, :3])], axis=-1)
 
 
 def world_T_pelvis_from_state(states: np.ndarray) -> np.ndarray:
@@ -96,7 +49,7 @@ def retarget(
     world_T_obj_new: np.ndarray, world_T_obj_src: np.ndarray, world_T_eef_src: np.ndarray
 ) -> np.ndarray:
     """``world_T_obj_new @ inv(world_T_obj_src) @ world_T_eef_src`` (eef poses batched)."""
-    new_T_src = np.asarray(world_T_obj_new, float) @ inv(world_T_obj_src)
+    new_T_src = np.asarray(world_T_obj_new, float) @ inv_T(world_T_obj_src)
     return new_T_src @ np.asarray(world_T_eef_src, dtype=np.float64)
 
 
@@ -109,17 +62,10 @@ def wrists_in_pelvis(
     """A copy of ``command`` whose wrist entries are the given world targets expressed in the
     current pelvis frame: ``inv(world_T_pelvis_now) @ world_T_wrist``."""
     out = np.array(command, dtype=np.float64)
-    pelvis_T_world = inv(world_T_pelvis_now)
+    pelvis_T_world = inv_T(world_T_pelvis_now)
     out[..., C.LEFT_WRIST] = T_to_pose(pelvis_T_world @ world_T_left)
     out[..., C.RIGHT_WRIST] = T_to_pose(pelvis_T_world @ world_T_right)
     return out
-
-
-def planar(a_T_b: np.ndarray) -> np.ndarray:
-    """(x, y, yaw) of a transform: its translation in the plane and heading about z."""
-    a_T_b = np.asarray(a_T_b, dtype=np.float64)
-    yaw = np.arctan2(a_T_b[..., 1, 0], a_T_b[..., 0, 0])
-    return np.stack([a_T_b[..., 0, 3], a_T_b[..., 1, 3], yaw], axis=-1)
 
 
 def retarget_stance(

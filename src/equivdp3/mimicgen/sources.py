@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from equivdp3.geometry import pose_to_T
 from equivdp3.mimicgen import retarget as rt
 from equivdp3.mimicgen.annotation import SubtaskSpan, SubtaskSpec, annotate, subtasks_for
 from equivdp3.mimicgen.exceptions import SourceError
@@ -108,7 +109,7 @@ def source_from_rollout(name: str, rollout, task: str) -> SourceDemo:
             f"source {name}: needs a successful rollout with the privileged extras "
             f"(success {rollout.success}, missing poses {missing})"
         )
-    objects = {f: rt.pose_to_T(rollout.extras[f"{f}_pose"]) for f in frames}
+    objects = {f: pose_to_T(rollout.extras[f"{f}_pose"]) for f in frames}
     return source_from_arrays(
         name,
         rollout.action,
@@ -126,7 +127,7 @@ def _object_arrays(ds, frames: set[str], start: int, stop: int) -> dict[str, np.
         if f"world_T_{frame}" in ds.extra_keys:
             out[frame] = ds.array(f"world_T_{frame}", start, stop).astype(np.float64)
         elif f"{frame}_pose" in ds.extra_keys:
-            out[frame] = rt.pose_to_T(ds.array(f"{frame}_pose", start, stop))
+            out[frame] = pose_to_T(ds.array(f"{frame}_pose", start, stop))
         else:
             raise SourceError(
                 f"{ds.path} holds no poses of {frame!r} (extra arrays: {list(ds.extra_keys)}); "

@@ -34,6 +34,7 @@ from typing import Literal
 
 import numpy as np
 
+from equivdp3.geometry import quat_to_mat
 from equivdp3.robot import g1
 from equivdp3.robot.exceptions import LocomotionConfigError, LocomotionPolicyError
 from equivdp3.spec import CONTROL_HZ, PHYSICS_DT, SUBSTEPS
@@ -264,17 +265,6 @@ class GaitClock:
         return self.phase
 
 
-def _quat_to_rot(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = q / np.linalg.norm(q)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
 @dataclass
 class LegCommand:
     """The part of the 23-d command the legs consume, after clipping."""
@@ -407,7 +397,7 @@ class LocomotionController:
             q[self.is_arm] = 0.0
             qd[self.is_arm] = 0.0
         b = self.base_qadr
-        world_R_pelvis = _quat_to_rot(data.qpos[b + 3 : b + 7])
+        world_R_pelvis = quat_to_mat(data.qpos[b + 3 : b + 7])
         gravity_pelvis = world_R_pelvis.T @ np.array([0.0, 0.0, -1.0])
         ang_vel_pelvis = data.qvel[self.base_dadr + 3 : self.base_dadr + 6]  # body frame
         v = self.command.base_vel
@@ -537,6 +527,6 @@ def fall_check(pelvis_pose: np.ndarray, config: LocomotionConfig, floor_z: float
     ``pelvis_pose`` = (x, y, z, qw, qx, qy, qz) in the world; tilt = angle between the pelvis
     z axis and world z, cos(tilt) = R[2, 2].
     """
-    world_R_pelvis = _quat_to_rot(np.asarray(pelvis_pose[3:7], dtype=np.float64))
+    world_R_pelvis = quat_to_mat(np.asarray(pelvis_pose[3:7], dtype=np.float64))
     tilt = np.degrees(np.arccos(np.clip(world_R_pelvis[2, 2], -1.0, 1.0)))
     return bool(pelvis_pose[2] - floor_z < config.fall_height or tilt > config.fall_tilt_deg)

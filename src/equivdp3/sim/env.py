@@ -27,10 +27,10 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from equivdp3 import geometry as tf
 from equivdp3.robot import g1
 from equivdp3.robot.ik import ArmIKConfig
 from equivdp3.robot.locomotion import trained_gains
-from equivdp3.sim import transforms as tf
 from equivdp3.sim.camera import HEAD_CAMERA, CameraConfig, add_head_camera
 from equivdp3.sim.conditions import ConditionConfig, EpisodeConditions, sample_conditions
 from equivdp3.sim.exceptions import EpisodeNotStarted, InvalidConfig, SimError

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from equivdp3.sim import transforms as tf
+from equivdp3 import geometry as tf
 from equivdp3.spec import Command
 
 SUBTASKS = ("approach", "grasp", "lift", "carry", "place")

@@ -31,8 +31,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from equivdp3 import geometry as tf
 from equivdp3.sim import scene
-from equivdp3.sim import transforms as tf
 from equivdp3.sim.conditions import EpisodeConditions
 from equivdp3.sim.env import EnvConfig, TaskStatus
 from equivdp3.sim.exceptions import InvalidConfig
