@@ -15,3 +15,28 @@ def one_thread():
     torch.set_num_threads(1)
     yield
     torch.set_num_threads(before)
+
+
+@pytest.fixture(scope="session")
+def tiny_planner():
+    """``make(seed=0, path=None)``: an untrained tiny PointNet planner (seeded weights,
+    normalisers fitted on noise), saved to ``path`` when given (then the path is returned).
+    For tests that need a real planner to run, not a good one."""
+    import torch
+
+    from equivdp3.policy.config import preset
+    from equivdp3.policy.planner import DP3Planner
+
+    def make(seed: int = 0, path=None):
+        torch.manual_seed(seed)
+        planner = DP3Planner(
+            preset("cpu", encoder="pointnet", down_dims=(32, 64), step_embed_dim=32)
+        )
+        g = torch.Generator().manual_seed(seed)
+        planner.fit_normalizers(torch.randn(64, 23, generator=g), torch.randn(64, 28, generator=g))
+        if path is None:
+            return planner
+        planner.save_pretrained(path)
+        return path
+
+    return make

@@ -37,18 +37,13 @@ def test_every_task_has_an_env_an_expert_subtasks_and_labels():
         assert SUBTASKS[name] == SUBTASKS[task.family]
 
 
-def test_the_planner_the_experts_and_the_probe_wrapper_are_policies():
+def test_the_planner_the_experts_and_the_probe_wrapper_are_policies(tiny_planner):
     pytest.importorskip("mujoco")
-    import torch
-
     from equivdp3 import experts, sim
     from equivdp3.eval.probes import ProbedPolicy
-    from equivdp3.policy.config import preset
-    from equivdp3.policy.planner import DP3Planner
 
     env = sim.make("pick_place")
-    planner = DP3Planner(preset("cpu", encoder="pointnet", down_dims=(16, 32), step_embed_dim=16))
-    planner.fit_normalizers(torch.randn(8, 23), torch.randn(8, 28))
+    planner = tiny_planner()
     for policy in (planner, experts.make("pick_place", env), ProbedPolicy(planner, "zero", env)):
         assert isinstance(policy, spec.Policy), type(policy)
     assert not isinstance(object(), spec.Policy)

@@ -28,6 +28,8 @@ class TaskSpec:
     and the simulator's registry, the experts' and the report's labels read them from here.
 
     ``family``: the task the variant re-uses the subtask annotation and expert of.
+    ``sources`` / ``episodes``: its dataset recipe (expert sources, MimicGen episodes; the
+    paper's sizes for its tasks).
     """
 
     name: str
@@ -37,6 +39,8 @@ class TaskSpec:
     env: str  # the factory ``sim.make`` calls
     expert: str  # the scripted expert class
     family: str
+    sources: int
+    episodes: int
     paper: bool = False  # one of the paper's two tasks (not a variant beyond it)
 
 
@@ -53,6 +57,8 @@ TASK_SPECS: dict[str, TaskSpec] = {
             "equivdp3.sim.tasks.loco_manip:make_loco_manip",
             "equivdp3.experts.loco_manip:LocoManipExpert",
             family="loco_manip",
+            sources=1,
+            episodes=200,
             paper=True,
         ),
         TaskSpec(
@@ -63,6 +69,8 @@ TASK_SPECS: dict[str, TaskSpec] = {
             f"{_PICK_PLACE}:make_pick_place",
             _PICK_PLACE_EXPERT,
             family="pick_place",
+            sources=5,
+            episodes=360,
             paper=True,
         ),
         TaskSpec(
@@ -73,6 +81,8 @@ TASK_SPECS: dict[str, TaskSpec] = {
             f"{_PICK_PLACE}:make_pick_place_wide",
             _PICK_PLACE_EXPERT,
             family="pick_place",
+            sources=5,
+            episodes=360,
         ),
         TaskSpec(
             "pick_place_sides",
@@ -82,6 +92,8 @@ TASK_SPECS: dict[str, TaskSpec] = {
             f"{_PICK_PLACE}:make_pick_place_sides",
             _PICK_PLACE_EXPERT,
             family="pick_place",
+            sources=6,  # both layouts among them (seeds 0-5: 4 paper, 2 mirrored)
+            episodes=360,
         ),
     )
 }

@@ -8,7 +8,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -19,24 +18,10 @@ TIMING = ("chunk_latency_ms", "stalls")
 EPISODES, MAX_STEPS = 3, 16
 
 
-def _planner_dir(path: Path, seed: int) -> Path:
-    import torch
-
-    from equivdp3.policy.config import preset
-    from equivdp3.policy.planner import DP3Planner
-
-    torch.manual_seed(seed)
-    planner = DP3Planner(preset("cpu", encoder="pointnet", down_dims=(32, 64), step_embed_dim=32))
-    g = torch.Generator().manual_seed(seed)
-    planner.fit_normalizers(torch.randn(64, 23, generator=g), torch.randn(64, 28, generator=g))
-    planner.save_pretrained(path)
-    return path
-
-
 @pytest.fixture(scope="module")
-def policies(tmp_path_factory):
+def policies(tmp_path_factory, tiny_planner):
     root = tmp_path_factory.mktemp("policies")
-    return _planner_dir(root / "a", 0), _planner_dir(root / "b", 1)
+    return tiny_planner(0, root / "a"), tiny_planner(1, root / "b")
 
 
 def _cfg(policy, out, **kw):

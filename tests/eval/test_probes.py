@@ -65,20 +65,13 @@ def test_each_probe_feeds_the_cloud_it_promises(envs):
     np.testing.assert_array_equal(shuffled, _clouds(env, donor, "shuffle"))
 
 
-def test_probed_evaluation_is_logged_apart_and_never_pooled(tmp_path):
-    import torch
-
+def test_probed_evaluation_is_logged_apart_and_never_pooled(tmp_path, tiny_planner):
     from equivdp3.eval import EvalConfig, RecordMismatch, evaluate
     from equivdp3.eval.exceptions import EvalConfigError
     from equivdp3.io import atomic_write_json, read_jsonl
-    from equivdp3.policy.config import preset
-    from equivdp3.policy.planner import DP3Planner
 
     run = tmp_path / "run"
-    torch.manual_seed(0)
-    planner = DP3Planner(preset("cpu", encoder="pointnet", down_dims=(32, 64), step_embed_dim=32))
-    planner.fit_normalizers(torch.randn(64, 23), torch.randn(64, 28))
-    planner.save_pretrained(run / "policy")
+    tiny_planner(0, run / "policy")
     atomic_write_json(run / "config.json", {"task": "pick_place"})
 
     def cfg(**kw):

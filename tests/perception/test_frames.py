@@ -42,20 +42,12 @@ def test_frames_round_trip_and_bad_directories_are_refused(tmp_path):
         list(read_frames(tmp_path, cfg))
 
 
-def test_example_records_frames_from_the_simulator_and_plans_from_them(tmp_path):
+def test_example_records_frames_from_the_simulator_and_plans_from_them(tmp_path, tiny_planner):
     from equivdp3.sim.render import choose_gl_backend
 
     if not choose_gl_backend():
         pytest.skip("no headless OpenGL backend (EGL or OSMesa) here")
-    import torch
-
-    from equivdp3.policy.config import preset
-    from equivdp3.policy.planner import DP3Planner
-
-    torch.manual_seed(0)
-    planner = DP3Planner(preset("cpu", encoder="pointnet", down_dims=(32, 64), step_embed_dim=32))
-    planner.fit_normalizers(torch.randn(64, 23), torch.randn(64, 28))
-    planner.save_pretrained(tmp_path / "policy")
+    tiny_planner(0, tmp_path / "policy")
     frames, actions = tmp_path / "frames", tmp_path / "actions.jsonl"
     run = [sys.executable, str(EXAMPLE)]
     subprocess.run([*run, "record-sim", "--out", str(frames), "--steps", "5"], check=True)

@@ -20,6 +20,8 @@ from collections import Counter
 from dataclasses import dataclass
 from typing import Any
 
+from equivdp3.data.exceptions import DatasetError
+from equivdp3.data.schema import read_attrs, root_attrs
 from equivdp3.mimicgen.annotation import subtasks_for
 from equivdp3.mimicgen.config import GenerateConfig
 from equivdp3.mimicgen.exceptions import MimicGenError
@@ -72,35 +74,28 @@ def _summary(log: list[list]) -> dict[str, Any]:
 
 
 def _base_attrs(config: GenerateConfig, sources, source_fp: str) -> dict[str, Any]:
-    return {
-        "task": config.task,
-        "condition": config.condition,
-        "generator": GENERATOR,
-        "seeds": {
-            "seed": config.seed,
-            "attempt": "SeedSequence([seed, attempt]).spawn(2) -> (scene seed, selection+noise)",
-        },
-        "units": {"length": "m", "angle": "rad", "control_dt": 0.02},
-        "frames": {
-            "point_cloud": "pelvis",
-            "state": "spec.State: wrists and torso in the pelvis frame, base in the world",
-            "action": "spec.Command: wrist targets in the pelvis frame",
-        },
-        "sources": {
+    seeds = {
+        "seed": config.seed,
+        "attempt": "SeedSequence([seed, attempt]).spawn(2) -> (scene seed, selection+noise)",
+    }
+    return root_attrs(
+        config.task,
+        config.condition,
+        GENERATOR,
+        seeds,
+        sources={
             "path": str(config.sources),
             "names": [s.name for s in sources],
             "fingerprint": source_fp,
         },
-        "mimicgen": config.identity(),
-    }
+        mimicgen=config.identity(),
+    )
 
 
 def _stored_attrs(path) -> dict[str, Any]:
-    import zarr
-
     try:
-        return dict(zarr.open_group(str(path), mode="r").attrs.asdict())
-    except (FileNotFoundError, zarr.errors.GroupNotFoundError):
+        return read_attrs(path)
+    except DatasetError:
         raise MimicGenError(
             f"{path} exists but is not a zarr store; choose another --out"
         ) from None

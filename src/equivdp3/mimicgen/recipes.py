@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 from equivdp3.mimicgen.config import EpisodeConfig
 from equivdp3.mimicgen.exceptions import MimicGenError
-from equivdp3.spec import TASKS
+from equivdp3.spec import TASK_SPECS, TASKS
 
 
 @dataclass(frozen=True)
@@ -52,14 +52,10 @@ class Recipe:
         ]
 
 
+# one recipe per task, its sizes registered with the task (``spec.TASK_SPECS``)
 RECIPES: dict[str, Recipe] = {
-    "loco_manip": Recipe("loco_manip", "loco_manip", n_sources=1, n_episodes=200),
-    "pick_place": Recipe("pick_place", "pick_place", n_sources=5, n_episodes=360),
-    # beyond the paper: Task 2's recipe on the wide box-pose range
-    "pick_place_wide": Recipe("pick_place_wide", "pick_place_wide", n_sources=5, n_episodes=360),
-    # beyond the paper: Task 2 with box and bin swapping sides; sources from both layouts (the
-    # nearest-source selection keeps each new episode on its own layout's sources)
-    "pick_place_sides": Recipe("pick_place_sides", "pick_place_sides", n_sources=6, n_episodes=360),
+    name: Recipe(name, name, n_sources=t.sources, n_episodes=t.episodes)
+    for name, t in TASK_SPECS.items()
 }
 
 

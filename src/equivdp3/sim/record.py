@@ -194,6 +194,7 @@ def record_episodes(
     """Record up to ``n_episodes`` successful episodes (all, with ``keep_failures``) from the
     given seeds into a DP3-layout store; reopening a store resumes (seeds already in it are
     skipped)."""
+    from equivdp3.data.schema import root_attrs
     from equivdp3.data.store import DatasetWriter, ReplayDataset
 
     path = Path(path)
@@ -201,27 +202,7 @@ def record_episodes(
     if path.exists():
         done_seeds = {int(m["seed"]) for m in ReplayDataset.open(path).episode_meta}
     seeds_list = [int(s) for s in seeds]
-    attrs = {
-        "task": env.task,
-        "condition": env.condition,
-        "generator": generator,
-        "seeds": seeds_list,
-        "units": {
-            "position": "m",
-            "angle": "rad",
-            "quaternion": "wxyz",
-            "time_step_s": env.control_dt,
-        },
-        "frames": {
-            "point_cloud": "pelvis (perturbed camera frame under condition=camera)",
-            "state": "spec.State: wrists and torso in the pelvis frame, base in the world",
-            "action": "spec.Command: wrist targets in the pelvis frame",
-            "<frame>_pose": "world (x, y, z, qw, qx, qy, qz)",
-            "wrist_targets": "pelvis (left 7, right 7)",
-            "subtask": f"index into {list(SUBTASKS)}",
-        },
-        "subtasks": list(SUBTASKS),
-    }
+    attrs = root_attrs(env.task, env.condition, generator, seeds_list, subtasks=list(SUBTASKS))
     env.reset(seed=seeds_list[0] if seeds_list else 0, capture_cloud=False)
     keys = extra_keys(env.privileged())
     writer = DatasetWriter(path, attrs=attrs, extra_keys=keys)
