@@ -18,7 +18,9 @@ import json
 import math
 import shutil
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -133,22 +135,53 @@ def _validation_loss(model, data: WindowDataset | None, ids, batch_size, seed, d
     return total / count
 
 
-def train(
-    cfg: TrainConfig,
-    *,
-    resume: bool = False,
-    force: bool = False,
-    progress: bool = True,
-    stop_after_epochs: int | None = None,
-) -> Path:
-    """Train (or resume) the run in ``cfg.out``; returns the run directory. The dataset is
-    validated first (structure; values of the loaded episodes), so a bad store fails before
-    any training. ``stop_after_epochs`` ends the call early with a checkpoint, leaving an
-    unfinished run that ``resume=True`` continues (used to test exact resume)."""
-    from diffusers.optimization import get_cosine_schedule_with_warmup
-    from diffusers.training_utils import EMAModel
-    from tqdm.auto import tqdm
+@dataclass
+class _Run:
+    """What set-up hands the epoch loop: the run directory, data and model."""
 
+    cfg: TrainConfig
+    out: Path
+    task: str
+    title: str
+    device: torch.device
+    model: DP3Planner
+    train_data: WindowDataset
+    val_data: WindowDataset | None
+    val_ids: np.ndarray
+
+
+@dataclass
+class _Optimisation:
+    """Everything a checkpoint restores besides the weights."""
+
+    optimizer: torch.optim.Optimizer
+    lr_scheduler: Any
+    ema: Any
+    generator: torch.Generator
+    total_steps: int
+    steps_per_epoch: int
+
+
+@contextlib.contextmanager
+def ema_weights(ema, model):
+    """The model holds the EMA weights inside the block, its own again after."""
+    ema.store(model.parameters())
+    ema.copy_to(model.parameters())
+    try:
+        yield
+    finally:
+        ema.restore(model.parameters())
+
+
+def _windows(arrays, ends, policy_cfg) -> WindowDataset:
+    return WindowDataset(
+        arrays, ends, policy_cfg.horizon, policy_cfg.n_obs_steps, policy_cfg.n_action_steps
+    )
+
+
+def _set_up(cfg: TrainConfig, resume: bool, force: bool) -> _Run | None:
+    """Validate the dataset, draw the split, build the model and prepare the run directory;
+    None when ``resume`` finds the run already finished."""
     out = Path(cfg.out)
     device = resolve_device(cfg.device)
     ds = validate(cfg.dataset, check_values=False)
@@ -181,9 +214,7 @@ def train(
         "stamp": stamp(device=str(device), threads=cfg.num_threads or torch.get_num_threads()),
     }
     arrays, ends = ds.load(split.budget)
-    train_data = WindowDataset(
-        arrays, ends, policy_cfg.horizon, policy_cfg.n_obs_steps, policy_cfg.n_action_steps
-    )
+    train_data = _windows(arrays, ends, policy_cfg)
     if len(train_data) == 0:
         raise DatasetError(
             f"the {split.n_demo} budget episodes yield no training windows: episodes need at "
@@ -194,26 +225,26 @@ def train(
         )
     val_data, val_ids = None, np.zeros(0, dtype=np.int64)
     if split.val:
-        val_arrays, val_ends = ds.load(split.val)
-        val_data = WindowDataset(
-            val_arrays,
-            val_ends,
-            policy_cfg.horizon,
-            policy_cfg.n_obs_steps,
-            policy_cfg.n_action_steps,
-        )
+        val_data = _windows(*ds.load(split.val), policy_cfg)
         rng = np.random.default_rng(cfg.seed)
         n_val = min(len(val_data), cfg.max_val_windows)
         val_ids = np.sort(rng.choice(len(val_data), size=n_val, replace=False))
     if _prepare_directory(out, run_config, resume, force):
-        return out
+        return None
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "config.json", run_config)
     atomic_write_json(out / "split.json", split.to_dict())
-
     model.fit_normalizers(arrays["action"], arrays["state"], arrays["point_cloud"])
+    title = f"{ds.task} / {cfg.encoder} / n={split.n_demo} / seed {cfg.seed}"
+    return _Run(cfg, out, ds.task, title, device, model, train_data, val_data, val_ids)
 
-    steps_per_epoch = math.ceil(len(train_data) / cfg.batch_size)
+
+def _optimisation(run: _Run) -> _Optimisation:
+    from diffusers.optimization import get_cosine_schedule_with_warmup
+    from diffusers.training_utils import EMAModel
+
+    cfg, model = run.cfg, run.model
+    steps_per_epoch = math.ceil(len(run.train_data) / cfg.batch_size)
     total_steps = cfg.epochs * steps_per_epoch
     if cfg.max_steps is not None:
         total_steps = min(total_steps, cfg.max_steps)
@@ -231,108 +262,134 @@ def train(
         inv_gamma=1.0,
         min_decay=0.0,
     )
-    generator = torch.Generator(device=device).manual_seed(cfg.seed)
-    ckpt_dir = out / "checkpoints"
-    log_path = out / "train_log.jsonl"
+    generator = torch.Generator(device=run.device).manual_seed(cfg.seed)
+    return _Optimisation(optimizer, lr_scheduler, ema, generator, total_steps, steps_per_epoch)
+
+
+def _checkpoint_state(opt: _Optimisation, model) -> dict:
+    return dict(
+        model=model,
+        optimizer=opt.optimizer,
+        lr_scheduler=opt.lr_scheduler,
+        ema=opt.ema,
+        generator=opt.generator,
+    )
+
+
+def train(
+    cfg: TrainConfig,
+    *,
+    resume: bool = False,
+    force: bool = False,
+    progress: bool = True,
+    stop_after_epochs: int | None = None,
+) -> Path:
+    """Train (or resume) the run in ``cfg.out``; returns the run directory. The dataset is
+    validated first (structure; values of the loaded episodes), so a bad store fails before
+    any training. ``stop_after_epochs`` ends the call early with a checkpoint, leaving an
+    unfinished run that ``resume=True`` continues (used to test exact resume)."""
+    run = _set_up(cfg, resume, force)
+    if run is None:
+        return Path(cfg.out)
+    opt = _optimisation(run)
+    ckpt_dir = run.out / "checkpoints"
+    log_path = run.out / "train_log.jsonl"
     start_epoch, step = 0, 0
     if resume and latest_checkpoint(ckpt_dir) is not None:
-        meta = load_checkpoint(
-            ckpt_dir,
-            model=model,
-            optimizer=optimizer,
-            lr_scheduler=lr_scheduler,
-            ema=ema,
-            generator=generator,
-        )
+        meta = load_checkpoint(ckpt_dir, **_checkpoint_state(opt, run.model))
         start_epoch, step = int(meta["epoch"]), int(meta["step"])
     # drop log lines of epochs after the checkpoint (a crash after logging, before saving)
     log = (
         [r for r in read_jsonl(log_path) if r["epoch"] <= start_epoch] if log_path.exists() else []
     )
     atomic_write_text(log_path, "".join(json.dumps(r, sort_keys=True) + "\n" for r in log))
+    with _torch_settings(cfg.deterministic, cfg.num_threads):
+        _epochs(run, opt, log, start_epoch, step, progress, stop_after_epochs)
+    return run.out
 
-    title = f"{ds.task} / {cfg.encoder} / n={split.n_demo} / seed {cfg.seed}"
+
+def _epochs(
+    run: _Run,
+    opt: _Optimisation,
+    log: list[dict],
+    start_epoch: int,
+    step: int,
+    progress: bool,
+    stop_after_epochs: int | None,
+) -> None:
+    """The epoch loop: steps, snapshots, per-epoch validation and log line, checkpoints, and
+    the final EMA policy."""
+    from tqdm.auto import tqdm
+
+    cfg, model, out = run.cfg, run.model, run.out
     snapshots = set(cfg.snapshot_steps)
     train_s = sum(r.get("time_s", 0.0) for r in log)
 
-    @contextlib.contextmanager
-    def ema_weights():
-        ema.store(model.parameters())
-        ema.copy_to(model.parameters())
-        try:
-            yield
-        finally:
-            ema.restore(model.parameters())
-
     def save_ema_policy(directory: Path, **extra) -> None:
-        with ema_weights():
-            model.save_pretrained(directory, extra={"task": ds.task, "step": step, **extra})
+        with ema_weights(opt.ema, model):
+            model.save_pretrained(directory, extra={"task": run.task, "step": step, **extra})
 
     model.train()
     epochs_run = 0
-    with _torch_settings(cfg.deterministic, cfg.num_threads):
-        for epoch in range(start_epoch, cfg.epochs):
-            if step >= total_steps:
+    for epoch in range(start_epoch, cfg.epochs):
+        if step >= opt.total_steps:
+            break
+        t0 = time.perf_counter()
+        order = _epoch_order(len(run.train_data), cfg.seed, epoch)
+        bar = tqdm(
+            range(opt.steps_per_epoch), desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=not progress
+        )
+        losses, samples = [], 0
+        for b in bar:
+            ids = order[b * cfg.batch_size : (b + 1) * cfg.batch_size]
+            batch = run.train_data.batch(ids, run.device)
+            loss = model.compute_loss(batch, generator=opt.generator)
+            opt.optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.optimizer.step()
+            opt.lr_scheduler.step()
+            opt.ema.step(model.parameters())
+            step += 1
+            samples += len(ids)
+            losses.append(loss.detach().item())
+            bar.set_postfix(loss=f"{losses[-1]:.4f}")
+            if step in snapshots:
+                elapsed = train_s + time.perf_counter() - t0
+                save_ema_policy(snapshot_dir(out, step), epoch=epoch + 1, train_s=elapsed)
+            if step >= opt.total_steps:
                 break
-            t0 = time.perf_counter()
-            order = _epoch_order(len(train_data), cfg.seed, epoch)
-            batches = range(steps_per_epoch)
-            bar = tqdm(batches, desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=not progress)
-            losses, samples = [], 0
-            for b in bar:
-                ids = order[b * cfg.batch_size : (b + 1) * cfg.batch_size]
-                loss = model.compute_loss(train_data.batch(ids, device), generator=generator)
-                optimizer.zero_grad(set_to_none=True)
-                loss.backward()
-                optimizer.step()
-                lr_scheduler.step()
-                ema.step(model.parameters())
-                step += 1
-                samples += len(ids)
-                losses.append(loss.detach().item())
-                bar.set_postfix(loss=f"{losses[-1]:.4f}")
-                if step in snapshots:
-                    elapsed = train_s + time.perf_counter() - t0
-                    save_ema_policy(snapshot_dir(out, step), epoch=epoch + 1, train_s=elapsed)
-                if step >= total_steps:
-                    break
-            bar.close()
-            train_time = time.perf_counter() - t0
-            train_s += train_time
-            with ema_weights():
-                val_loss = _validation_loss(
-                    model, val_data, val_ids, cfg.batch_size, cfg.seed, device
-                )
-            record = {
-                "epoch": epoch + 1,
-                "step": step,
-                "train_loss": float(np.mean(losses)),
-                "val_loss": val_loss,
-                "lr": float(lr_scheduler.get_last_lr()[0]),
-                "ema_decay": float(ema.cur_decay_value or 0.0),
-                "time_s": train_time,
-                "samples_per_s": samples / train_time if train_time > 0 else None,
-            }
-            append_jsonl(log_path, record)
-            log.append(record)
-            epochs_run += 1
-            done = epoch + 1 == cfg.epochs or step >= total_steps
-            stopping = stop_after_epochs is not None and epochs_run >= stop_after_epochs
-            if done:
-                save_ema_policy(out / "policy", epoch=epoch + 1, train_s=train_s)
-            if done or stopping or (epoch + 1) % cfg.checkpoint_every == 0:
-                save_checkpoint(
-                    ckpt_dir,
-                    epoch=epoch + 1,
-                    step=step,
-                    model=model,
-                    optimizer=optimizer,
-                    lr_scheduler=lr_scheduler,
-                    ema=ema,
-                    generator=generator,
-                    extra={"finished": done},
-                )
-                plot_losses(log, out / "loss_curve.png", title)
-            if done or stopping:
-                break
-    return out
+        bar.close()
+        train_time = time.perf_counter() - t0
+        train_s += train_time
+        with ema_weights(opt.ema, model):
+            val_loss = _validation_loss(
+                model, run.val_data, run.val_ids, cfg.batch_size, cfg.seed, run.device
+            )
+        record = {
+            "epoch": epoch + 1,
+            "step": step,
+            "train_loss": float(np.mean(losses)),
+            "val_loss": val_loss,
+            "lr": float(opt.lr_scheduler.get_last_lr()[0]),
+            "ema_decay": float(opt.ema.cur_decay_value or 0.0),
+            "time_s": train_time,
+            "samples_per_s": samples / train_time if train_time > 0 else None,
+        }
+        append_jsonl(out / "train_log.jsonl", record)
+        log.append(record)
+        epochs_run += 1
+        done = epoch + 1 == cfg.epochs or step >= opt.total_steps
+        stopping = stop_after_epochs is not None and epochs_run >= stop_after_epochs
+        if done:
+            save_ema_policy(out / "policy", epoch=epoch + 1, train_s=train_s)
+        if done or stopping or (epoch + 1) % cfg.checkpoint_every == 0:
+            save_checkpoint(
+                out / "checkpoints",
+                epoch=epoch + 1,
+                step=step,
+                extra={"finished": done},
+                **_checkpoint_state(opt, model),
+            )
+            plot_losses(log, out / "loss_curve.png", run.title)
+        if done or stopping:
+            break
