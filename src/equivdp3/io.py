@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import os
 import tempfile
@@ -76,3 +78,22 @@ def read_jsonl(path: str | os.PathLike) -> list[Any]:
                 break
             raise ValueError(f"{path}: line {i + 1} is not valid JSON") from None
     return out
+
+
+@contextlib.contextmanager
+def exclusive_lock(path: str | os.PathLike, busy: Callable[[], Exception]):
+    """Hold an exclusive ``flock`` on ``path`` (created) for the block; raises ``busy()`` at
+    once when another process holds it. The kernel drops the lock when its holder dies, so a
+    killed run never blocks the next one. One lock per output: a dataset store, an
+    evaluation log, a training run, a sweep."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise busy() from None
+        yield
+    finally:
+        os.close(fd)  # closing drops the lock

@@ -13,7 +13,7 @@ from equivdp3.eval.exceptions import (
     PolicyNotFound,
     RecordMismatch,
 )
-from equivdp3.eval.log import EpisodeLog, LogIdentity, OutputLock
+from equivdp3.eval.log import EpisodeLog, LogIdentity, output_lock
 from equivdp3.eval.seeds import episode_seeds
 from equivdp3.eval.target import resolve
 from equivdp3.records import EpisodeRecord
@@ -74,11 +74,11 @@ def test_duplicate_episode_is_refused(tmp_path):
 
 
 def test_output_lock_is_exclusive(tmp_path):
-    with OutputLock(tmp_path):
+    with output_lock(tmp_path):
         with pytest.raises(EvalLocked):
-            with OutputLock(tmp_path):
+            with output_lock(tmp_path):
                 pass
-    with OutputLock(tmp_path):  # released
+    with output_lock(tmp_path):  # released
         pass
 
 

@@ -19,7 +19,7 @@ store whose first ``len(episode_ends)`` episodes are complete. Readers trust
 
 from __future__ import annotations
 
-import fcntl
+import contextlib
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from equivdp3.data.exceptions import DatasetError, DatasetLocked, NotEnoughEpisodes
+from equivdp3.io import exclusive_lock
 
 POINT_CLOUD = "data/point_cloud"
 STATE = "data/state"
@@ -302,19 +303,20 @@ def _compressor(zarr_format: int, level: int):
     return BloscCodec(cname="zstd", clevel=level, shuffle="shuffle")
 
 
-def _lock_store(path: Path):
+def _lock_store(path: Path) -> contextlib.ExitStack:
+    """The writer's lock on ``<store>.lock``, held until the returned stack is closed."""
     lock_path = path.with_name(path.name + ".lock")
-    lock_path.parent.mkdir(parents=True, exist_ok=True)
-    f = open(lock_path, "a+")  # noqa: SIM115  (held for the writer's lifetime)
-    try:
-        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        f.close()
-        raise DatasetLocked(
-            f"{path} is being written by another process (lock {lock_path}); wait for it to "
-            "finish or stop it before resuming"
-        ) from None
-    return f
+    held = contextlib.ExitStack()
+    held.enter_context(
+        exclusive_lock(
+            lock_path,
+            lambda: DatasetLocked(
+                f"{path} is being written by another process (lock {lock_path}); wait for it "
+                "to finish or stop it before resuming"
+            ),
+        )
+    )
+    return held
 
 
 class DatasetWriter:

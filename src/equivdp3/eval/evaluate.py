@@ -22,7 +22,7 @@ from typing import Any
 from equivdp3.eval.config import EvalConfig
 from equivdp3.eval.exceptions import PolicyNotFound
 from equivdp3.eval.info import LOG_NAME, read_eval_info, write_eval_info
-from equivdp3.eval.log import EpisodeLog, LogIdentity, OutputLock
+from equivdp3.eval.log import EpisodeLog, LogIdentity, output_lock
 from equivdp3.eval.parallel import run_episodes
 from equivdp3.eval.target import Target, resolve
 from equivdp3.eval.worker import WorkerSpec, video_path
@@ -71,7 +71,7 @@ def evaluate(cfg: EvalConfig) -> dict[str, Any]:
     target = resolve(cfg)
     out = Path(target.out)
     out.mkdir(parents=True, exist_ok=True)
-    with OutputLock(out):
+    with output_lock(out):
         pid = target.policy_id()
         ident = LogIdentity(
             target.task,

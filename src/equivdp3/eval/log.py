@@ -11,15 +11,13 @@ duplicated episode index is refused, so a resumed log has no lost and no duplica
 
 from __future__ import annotations
 
-import fcntl
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 from equivdp3.eval.exceptions import EvalLocked, RecordMismatch
 from equivdp3.eval.seeds import episode_seeds
-from equivdp3.io import append_jsonl, atomic_write_json, read_jsonl
+from equivdp3.io import append_jsonl, atomic_write_json, exclusive_lock, read_jsonl
 from equivdp3.records import EpisodeRecord
 from equivdp3.stamp import sim_hash
 
@@ -113,30 +111,13 @@ class EpisodeLog:
         append_jsonl(self.path, record.to_json())
 
 
-class OutputLock:
-    """An exclusive ``flock`` on ``<out>/.lock``: two evaluations never append to one log.
-    The kernel drops the lock when the holder dies, so a killed evaluation never blocks."""
-
-    def __init__(self, out: Path) -> None:
-        self.path = Path(out) / ".lock"
-        self._fd: int | None = None
-
-    def __enter__(self) -> OutputLock:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            os.close(fd)
-            raise EvalLocked(
-                f"{self.path.parent} is being evaluated by another process right now; wait for "
-                "it or pass another --out"
-            ) from None
-        self._fd = fd
-        return self
-
-    def __exit__(self, *exc) -> None:
-        if self._fd is not None:
-            fcntl.flock(self._fd, fcntl.LOCK_UN)
-            os.close(self._fd)
-            self._fd = None
+def output_lock(out: Path):
+    """Two evaluations never append to one log: an exclusive lock on ``<out>/.lock``."""
+    out = Path(out)
+    return exclusive_lock(
+        out / ".lock",
+        lambda: EvalLocked(
+            f"{out} is being evaluated by another process right now; wait for it or pass "
+            "another --out"
+        ),
+    )

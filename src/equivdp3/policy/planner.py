@@ -347,7 +347,13 @@ class DP3Planner(nn.Module):
         for p in (cfg_path, weights_path):
             if not p.exists():
                 raise CheckpointMismatch(f"{p} is missing: not a saved policy directory")
-        meta = json.loads(cfg_path.read_text())
+        try:
+            meta = json.loads(cfg_path.read_text())
+        except (OSError, ValueError) as err:
+            raise CheckpointMismatch(
+                f"{cfg_path} is not readable JSON ({err}): the saved policy is damaged; "
+                "restore it or train again"
+            ) from None
         if meta.get("format") != FORMAT:
             raise CheckpointMismatch(
                 f"{cfg_path}: format {meta.get('format')!r}, this code reads {FORMAT!r}"
@@ -370,7 +376,13 @@ class DP3Planner(nn.Module):
                 f"{directory}: saved with encoder class {meta['encoder_class']}, "
                 f"{config.encoder!r} builds {type(model.encoder).__name__}"
             )
-        tensors = load_file(str(weights_path))
+        try:
+            tensors = load_file(str(weights_path))
+        except Exception as err:  # safetensors raises its own error types for damaged files
+            raise CheckpointMismatch(
+                f"{weights_path} cannot be read ({type(err).__name__}: {err}): the saved "
+                "weights are damaged; restore them or train again"
+            ) from None
         own = model.state_dict()
         missing = sorted(set(own) - set(tensors))
         unexpected = sorted(set(tensors) - set(own))

@@ -21,3 +21,7 @@ class LauncherError(SweepError, RuntimeError):
 
 class JobFailed(SweepError, RuntimeError):
     """A job raised; the traceback is kept in its status marker."""
+
+
+class SweepLocked(SweepError, RuntimeError):
+    """Another sweep process is running on the same output folder."""

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from equivdp3.io import atomic_write_json
+from equivdp3.io import atomic_write_json, exclusive_lock
+from equivdp3.sweep.exceptions import SweepLocked
 from equivdp3.sweep.grid import Grid
 from equivdp3.sweep.jobs import Chain, TrainJob
 from equivdp3.sweep.launchers.base import Launcher
@@ -56,6 +57,18 @@ def run_sweep(
     status = sweep_status(chains, state)
     if dry_run:
         return SweepResult(chains, [], status)
+
+    def busy() -> SweepLocked:
+        return SweepLocked(
+            f"another sweep is running on {out} right now (lock {state / '.lock'}); wait for "
+            "it, or stop it and run this one again (it skips what is done)"
+        )
+
+    with exclusive_lock(state / ".lock", busy):
+        return _run(grid, launcher, out, data_root, chains, state, status)
+
+
+def _run(grid, launcher, out, data_root, chains, state, status) -> SweepResult:
     training = {
         j.task
         for c in chains

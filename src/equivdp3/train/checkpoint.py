@@ -17,6 +17,7 @@ from typing import Any
 import torch
 
 from equivdp3.io import atomic_write, atomic_write_json
+from equivdp3.train.exceptions import CheckpointCorrupt
 
 LATEST = "latest.json"
 
@@ -96,11 +97,23 @@ def save_checkpoint(
     return directory / f"{stem}.safetensors"
 
 
+def _damaged(path: Path, err: Exception) -> CheckpointCorrupt:
+    return CheckpointCorrupt(
+        f"{path} cannot be read back ({type(err).__name__}: {err}): the checkpoint is "
+        "damaged. Restore it, or start the run over with --force (the dataset and config "
+        "are untouched)"
+    )
+
+
 def latest_checkpoint(directory: Path) -> dict | None:
     path = directory / LATEST
     if not path.exists():
         return None
-    return json.loads(path.read_text())
+    try:
+        latest = json.loads(path.read_text())
+        return {"stem": str(latest["stem"]), **latest}
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise _damaged(path, err) from None
 
 
 def load_checkpoint(
@@ -119,19 +132,26 @@ def load_checkpoint(
     if latest is None:
         raise FileNotFoundError(f"no {LATEST} in {directory}: nothing to resume from")
     stem = latest["stem"]
-    tensors = load_file(str(directory / f"{stem}.safetensors"))
-    meta = json.loads((directory / f"{stem}.json").read_text())
-    model.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("model/")})
-    device = next(model.parameters()).device
-    opt_state = _optimizer_state(tensors, meta["optimizer"])
-    optimizer.load_state_dict(opt_state)
-    lr_scheduler.load_state_dict({**lr_scheduler.state_dict(), **meta["lr_scheduler"]})
-    names = [n for n, _ in model.named_parameters()]
-    ema_state = dict(meta["ema"])
-    ema_state["shadow_params"] = [tensors[f"ema/{n}"].to(device) for n in names]
-    ema.load_state_dict(ema_state)
-    torch.set_rng_state(tensors["rng/torch_cpu"])
-    generator.set_state(tensors["rng/loss"])
+    weights, meta_path = directory / f"{stem}.safetensors", directory / f"{stem}.json"
+    try:
+        tensors = load_file(str(weights))
+    except Exception as err:  # safetensors raises its own error types for damaged files
+        raise _damaged(weights, err) from None
+    try:
+        meta = json.loads(meta_path.read_text())
+        model.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("model/")})
+        device = next(model.parameters()).device
+        opt_state = _optimizer_state(tensors, meta["optimizer"])
+        optimizer.load_state_dict(opt_state)
+        lr_scheduler.load_state_dict({**lr_scheduler.state_dict(), **meta["lr_scheduler"]})
+        names = [n for n, _ in model.named_parameters()]
+        ema_state = dict(meta["ema"])
+        ema_state["shadow_params"] = [tensors[f"ema/{n}"].to(device) for n in names]
+        ema.load_state_dict(ema_state)
+        torch.set_rng_state(tensors["rng/torch_cpu"])
+        generator.set_state(tensors["rng/loss"])
+    except (OSError, ValueError, KeyError, TypeError, RuntimeError) as err:
+        raise _damaged(directory / f"{stem}.{{json,safetensors}}", err) from None
     if "rng/cuda" in tensors and torch.cuda.is_available():
         torch.cuda.set_rng_state(tensors["rng/cuda"])
     return meta

@@ -11,3 +11,11 @@ class RunExists(FileExistsError):
 
 class ResumeMismatch(ValueError):
     """--resume with a config that differs from the one the run was started with."""
+
+
+class RunLocked(RuntimeError):
+    """Another process is training into the same run directory right now."""
+
+
+class CheckpointCorrupt(RuntimeError):
+    """A training checkpoint that cannot be read back (truncated, damaged, missing)."""

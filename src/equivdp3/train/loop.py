@@ -26,13 +26,19 @@ import numpy as np
 import torch
 
 from equivdp3.data import DatasetError, make_split, validate
-from equivdp3.io import append_jsonl, atomic_write_json, atomic_write_text, read_jsonl
+from equivdp3.io import (
+    append_jsonl,
+    atomic_write_json,
+    atomic_write_text,
+    exclusive_lock,
+    read_jsonl,
+)
 from equivdp3.layout import SNAPSHOTS, snapshot_dir
 from equivdp3.policy import DP3Planner
 from equivdp3.stamp import stamp
 from equivdp3.train.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from equivdp3.train.config import TrainConfig
-from equivdp3.train.exceptions import ResumeMismatch, RunExists
+from equivdp3.train.exceptions import ResumeMismatch, RunExists, RunLocked
 from equivdp3.train.plot import plot_losses
 from equivdp3.train.windows import WindowDataset
 
@@ -45,7 +51,7 @@ TRAIN_ARTEFACTS = (
     "policy",
     SNAPSHOTS,
 )
-RESUME_IGNORES = ("device", "num_threads")
+RESUME_IGNORES = ("device", "num_threads", "out")  # a run folder may move
 
 
 def resolve_device(name: str) -> torch.device:
@@ -80,9 +86,7 @@ def _prepare_directory(out: Path, run_config: dict, resume: bool, force: bool) -
     cfg_path = out / "config.json"
     if not cfg_path.exists() and not (out / "checkpoints").exists():
         return False
-    latest = latest_checkpoint(out / "checkpoints")
-    finished = bool(latest and latest.get("finished"))
-    if force:
+    if force:  # before reading anything: --force is also the remedy for a damaged run
         for name in TRAIN_ARTEFACTS:
             path = out / name
             if path.is_dir():
@@ -90,6 +94,8 @@ def _prepare_directory(out: Path, run_config: dict, resume: bool, force: bool) -
             elif path.exists():
                 path.unlink()
         return False
+    latest = latest_checkpoint(out / "checkpoints")
+    finished = bool(latest and latest.get("finished"))
     state = "a finished" if finished else "an unfinished"
     if not resume:
         raise RunExists(
@@ -288,6 +294,19 @@ def train(
     validated first (structure; values of the loaded episodes), so a bad store fails before
     any training. ``stop_after_epochs`` ends the call early with a checkpoint, leaving an
     unfinished run that ``resume=True`` continues (used to test exact resume)."""
+    out = Path(cfg.out)
+
+    def busy() -> RunLocked:
+        return RunLocked(
+            f"{out} is being trained by another process right now (lock {out / '.lock'}); "
+            "wait for it to finish, or stop it and pass --resume"
+        )
+
+    with exclusive_lock(out / ".lock", busy):
+        return _train(cfg, resume, force, progress, stop_after_epochs)
+
+
+def _train(cfg, resume, force, progress, stop_after_epochs) -> Path:
     run = _set_up(cfg, resume, force)
     if run is None:
         return Path(cfg.out)
