@@ -204,11 +204,26 @@ def report_cmd(
     match_tolerance: Annotated[
         float, typer.Option(help="Points within which success counts as matched.")
     ] = 5.0,
+    allow_mixed_sim: Annotated[
+        bool, typer.Option(help="Report logs of several simulation versions, marked.")
+    ] = False,
 ) -> None:
     """Rebuild tables, figures and the paper comparison from per-episode logs only."""
+    from equivdp3.analysis.exceptions import MixedSimulations
     from equivdp3.analysis.report import build_report
 
-    path = build_report(runs, out, strict=strict, figures=figures, match_tolerance=match_tolerance)
+    try:
+        path = build_report(
+            runs,
+            out,
+            strict=strict,
+            figures=figures,
+            match_tolerance=match_tolerance,
+            allow_mixed_sim=allow_mixed_sim,
+        )
+    except MixedSimulations as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(code=2) from None
     typer.echo(str(path))
 
 

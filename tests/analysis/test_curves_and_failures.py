@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from equivdp3.analysis.collect import collect_runs
+from equivdp3.analysis.exceptions import MixedSimulations
 from equivdp3.analysis.report import build_report
 from equivdp3.io import atomic_write_json
 
@@ -95,7 +98,9 @@ def test_report_prints_the_stamps_and_warns_on_two_simulations(tree, tmp_path):
         }
         (path.parent / "eval_info.json").write_text(json.dumps({"stamp": s}))
     tree.add_eval("pick_place", "equivdp3", 10, 42, "id", 4, 5)  # written before stamps
-    text = build_report(tree.root, tmp_path / "r", figures=False).read_text()
+    with pytest.raises(MixedSimulations, match="2 simulation versions.*allow-mixed-sim"):
+        build_report(tree.root, tmp_path / "r", figures=False)
+    text = build_report(tree.root, tmp_path / "r", figures=False, allow_mixed_sim=True).read_text()
     section = text.split("## Provenance")[1].split("\n## ")[0]
     assert "2 simulation versions" in section and "sha256:aaaa" in section
     assert "Test CPU (avx2)" in section and "unstamped" in section

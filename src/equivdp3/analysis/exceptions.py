@@ -23,3 +23,7 @@ class MalformedRun(AnalysisError):
     def __init__(self, message: str, path: object = None):
         self.path = path
         super().__init__(f"{path}: {message}" if path is not None else message)
+
+
+class MixedSimulations(AnalysisError):
+    """Evaluation logs written by more than one simulation version (their stamps' ``sim``)."""

@@ -21,6 +21,7 @@ from equivdp3.analysis.compare import (
     cell_comparison,
     claims,
 )
+from equivdp3.analysis.exceptions import MixedSimulations
 from equivdp3.analysis.labels import (
     BLIND,
     EXPERT,
@@ -573,10 +574,21 @@ def build_report(
     strict: bool = False,
     figures: bool = True,
     match_tolerance: float = 5.0,
+    allow_mixed_sim: bool = False,
 ) -> Path:
-    """Write report.md, tables/, figures/ and summary.json under ``out``; return report.md."""
+    """Write report.md, tables/, figures/ and summary.json under ``out``; return report.md.
+    Refuses logs of several simulation versions (``MixedSimulations``) unless
+    ``allow_mixed_sim``, which marks them in the Provenance section instead."""
     out = Path(out)
     res = compute_results(collect_runs(runs, strict=strict), match_tolerance)
+    versions = _sim_versions(res)
+    if len(versions) > 1 and not allow_mixed_sim:
+        listing = "; ".join(f"{v}: {', '.join(sorted(p))}" for v, p in sorted(versions.items()))
+        raise MixedSimulations(
+            f"{runs} holds evaluations of {len(versions)} simulation versions ({listing}); "
+            "cells from different simulations are not comparable. Report each folder on its "
+            "own, re-run the old evaluations, or pass --allow-mixed-sim to mark them instead"
+        )
     fig_paths: list[Path] = []
     curve_figs: list[Path] = []
     if figures:
@@ -647,6 +659,17 @@ def _section_failures(res: Results) -> list[str]:
     return lines + [markdown_table([*headers, "unrecorded"], rows)]
 
 
+def _sim_versions(res: Results) -> dict[str, set[str]]:
+    """{simulation hash: the runs whose stamped evaluation logs carry it}."""
+    out: dict[str, set[str]] = {}
+    for ev in res.collection.evaluations:
+        for s in ev.stamps:
+            if s is not None:
+                run = f"{ev.run.task}/{ev.run.encoder}/n{ev.run.n_demo}"
+                out.setdefault(s.get("sim", "?"), set()).add(run)
+    return out
+
+
 def _section_provenance(res: Results) -> list[str]:
     """Which code, simulation and machine produced the evaluations (``equivdp3.stamp``)."""
     groups: dict[tuple, int] = {}
@@ -668,7 +691,7 @@ def _section_provenance(res: Results) -> list[str]:
                 )
             groups[key] = groups.get(key, 0) + 1
     lines = ["## Provenance", ""]
-    sims = {k[1] for k in groups if k[0] != "unstamped"}
+    sims = set(_sim_versions(res))
     if len(sims) > 1:
         lines += [
             f"**Warning: these results come from {len(sims)} simulation versions** "
