@@ -134,17 +134,18 @@ def test_resume_after_kill_gives_the_same_dataset(sources_path, reference, tmp_p
         "--sources", str(sources_path), "--out", str(out), "--n", "2", "--no-progress",
     ]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 600  # generous: a loaded machine is slow, not wrong
+    reached = False
     try:
-        while time.monotonic() < deadline and proc.poll() is None:
+        while not reached and time.monotonic() < deadline and proc.poll() is None:
             if out.exists():
                 try:
-                    if ReplayDataset.open(out).n_episodes >= 1:
-                        break
+                    reached = ReplayDataset.open(out).n_episodes >= 1
                 except Exception:  # the store is being created
                     pass
             time.sleep(0.05)
         assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
+        assert reached, "the generation wrote no episode within the deadline"
         os.kill(proc.pid, signal.SIGKILL)
     finally:
         proc.wait()
