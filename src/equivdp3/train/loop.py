@@ -185,9 +185,10 @@ def _windows(arrays, ends, policy_cfg) -> WindowDataset:
     )
 
 
-def _set_up(cfg: TrainConfig, resume: bool, force: bool) -> _Run | None:
-    """Validate the dataset, draw the split, build the model and prepare the run directory;
-    None when ``resume`` finds the run already finished."""
+def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitStack) -> _Run | None:
+    """Validate the dataset, draw the split, build the model, then lock (into ``held``) and
+    prepare the run directory; None when ``resume`` finds the run already finished. Bad
+    input fails before anything is written."""
     out = Path(cfg.out)
     device = resolve_device(cfg.device)
     ds = validate(cfg.dataset, check_values=False)
@@ -235,6 +236,7 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool) -> _Run | None:
         rng = np.random.default_rng(cfg.seed)
         n_val = min(len(val_data), cfg.max_val_windows)
         val_ids = np.sort(rng.choice(len(val_data), size=n_val, replace=False))
+    _lock_run(out, held)
     if _prepare_directory(out, run_config, resume, force):
         return None
     out.mkdir(parents=True, exist_ok=True)
@@ -294,22 +296,24 @@ def train(
     validated first (structure; values of the loaded episodes), so a bad store fails before
     any training. ``stop_after_epochs`` ends the call early with a checkpoint, leaving an
     unfinished run that ``resume=True`` continues (used to test exact resume)."""
-    out = Path(cfg.out)
+    with contextlib.ExitStack() as held:  # the run's lock, taken once the inputs are valid
+        run = _set_up(cfg, resume, force, held)
+        if run is None:
+            return Path(cfg.out)
+        return _train(run, cfg, resume, progress, stop_after_epochs)
 
+
+def _lock_run(out: Path, held: contextlib.ExitStack) -> None:
     def busy() -> RunLocked:
         return RunLocked(
             f"{out} is being trained by another process right now (lock {out / '.lock'}); "
             "wait for it to finish, or stop it and pass --resume"
         )
 
-    with exclusive_lock(out / ".lock", busy):
-        return _train(cfg, resume, force, progress, stop_after_epochs)
+    held.enter_context(exclusive_lock(out / ".lock", busy))
 
 
-def _train(cfg, resume, force, progress, stop_after_epochs) -> Path:
-    run = _set_up(cfg, resume, force)
-    if run is None:
-        return Path(cfg.out)
+def _train(run: _Run, cfg, resume, progress, stop_after_epochs) -> Path:
     opt = _optimisation(run)
     ckpt_dir = run.out / "checkpoints"
     log_path = run.out / "train_log.jsonl"
