@@ -13,7 +13,7 @@ eq="$root/.venv/bin/equivdp3"
 export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"  # one torch thread per process: the eval runs 2 workers
 
 echo "[quickstart] invariance check (the paper's Table I)"
-"$eq" check-invariance --trials 20
+"$eq" check-invariance --trials 20 --out "$out/invariance.json"
 echo "[quickstart] pipeline: generate -> train -> eval (grid 'quickstart', output in $out)"
 "$eq" sweep --grid quickstart --launcher local --jobs 2 --out "$out" --data-root "$out"
 "$eq" report --runs "$out" --out "$out/report"

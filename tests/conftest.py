@@ -19,7 +19,7 @@ def one_thread():
 
 @pytest.fixture(scope="session")
 def tiny_planner():
-    """``make(seed=0, path=None)``: an untrained tiny PointNet planner (seeded weights,
+    """``make(seed=0, path=None, encoder="pointnet")``: an untrained tiny planner (seeded weights,
     normalisers fitted on noise), saved to ``path`` when given (then the path is returned).
     For tests that need a real planner to run, not a good one."""
     import torch
@@ -27,11 +27,9 @@ def tiny_planner():
     from equivdp3.policy.config import preset
     from equivdp3.policy.planner import DP3Planner
 
-    def make(seed: int = 0, path=None):
+    def make(seed: int = 0, path=None, encoder: str = "pointnet"):
         torch.manual_seed(seed)
-        planner = DP3Planner(
-            preset("cpu", encoder="pointnet", down_dims=(32, 64), step_embed_dim=32)
-        )
+        planner = DP3Planner(preset("cpu", encoder=encoder, down_dims=(32, 64), step_embed_dim=32))
         g = torch.Generator().manual_seed(seed)
         planner.fit_normalizers(torch.randn(64, 23, generator=g), torch.randn(64, 28, generator=g))
         if path is None:

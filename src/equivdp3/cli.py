@@ -65,11 +65,20 @@ def check_invariance_cmd(
     format: Annotated[
         TableFormat, typer.Option("--format", help="Output format.")
     ] = TableFormat.md,
+    out: Annotated[
+        str | None,
+        typer.Option(
+            help="Also write the stamped results as JSON here (RUNS/invariance.json puts "
+            "them in RUNS' report, beside the paper's Table I)."
+        ),
+    ] = None,
 ) -> None:
     """Reproduce the paper's invariance table: mean ||f(gP) - f(P)|| / ||f(P)||."""
-    from equivdp3.encoders.invariance import format_results, run_invariance_check
+    from equivdp3.encoders.invariance import format_results, run_invariance_check, save_results
 
     results = run_invariance_check(trials=trials, num_points=points, seed=seed, device=device)
+    if out is not None:
+        save_results(results, out)
     typer.echo(format_results(results, format.value))
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 SNAPSHOTS = "snapshots"  # <run>/snapshots/step_<k>/: EMA policies saved during training
 PROBES = "probes"  # <policy base>/probes/<probe>/eval/<condition>/: probed evaluations
 SENSITIVITY = "sensitivity.json"  # <run>/sensitivity.json: the offline cloud-vs-state measure
+INVARIANCE = "invariance.json"  # <runs>/invariance.json: `check-invariance --out`, for the report
 
 
 def snapshot_dir(run: str | Path, step: int) -> Path:

@@ -101,6 +101,11 @@ TASK_SPECS: dict[str, TaskSpec] = {
 TASKS = tuple(TASK_SPECS)
 PAPER_TASKS = tuple(name for name, t in TASK_SPECS.items() if t.paper)
 CONDITIONS = ("id", "ood", "camera")
+SIGHTED_ENCODERS = ("equivdp3", "pointnet", "pointnet_aug", "dgcnn", "pct")
+# controls whose latent does not depend on the cloud: ``blind`` is the paper's (EquivDP3's
+# architecture fed a zeroed cloud), ``proprio`` has no cloud latent at all (width 0)
+CLOUDLESS_ENCODERS = ("blind", "proprio")
+ENCODERS = (*SIGHTED_ENCODERS, *CLOUDLESS_ENCODERS)
 
 
 class Command:
@@ -118,6 +123,17 @@ class Command:
     BASE_VEL = slice(16, 19)  # vx, vy (m/s, body frame), wz (rad/s)
     BASE_HEIGHT = slice(19, 20)  # metres; accepted and recorded
     TORSO_RPY = slice(20, 23)  # waist roll, pitch, yaw (rad)
+    # a learned planner's base velocity within these bounds of zero means "stand": the
+    # locomotion policy steps in place on anything above 0.01, while the experts command
+    # exactly zero to stand and at least about twice these to move (docs/learning.md)
+    STAND_DEADBAND = (0.03, 0.03, 0.06)  # m/s, m/s, rad/s
+
+    @classmethod
+    def deadband(cls) -> tuple[float, ...]:
+        """Per-entry deadband of the whole command: ``STAND_DEADBAND`` on the base velocity."""
+        band = [0.0] * COMMAND_DIM
+        band[cls.BASE_VEL] = cls.STAND_DEADBAND
+        return tuple(band)
 
 
 class State:

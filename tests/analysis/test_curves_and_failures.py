@@ -68,21 +68,21 @@ def test_probed_evaluations_are_compared_with_the_plain_one_never_pooled(tree, t
 
 def test_sensitivities_sit_beside_the_probes_and_bad_ones_are_skipped(tree, tmp_path):
     tree.add_eval("pick_place_sides", "equivdp3", 10, 42, "id", 40, 50)
-    tree.add_eval("pick_place_sides", "blind", 10, 42, "id", 20, 50)
+    tree.add_eval("pick_place_sides", "proprio", 10, 42, "id", 20, 50)
     result = {"cloud": 0.42, "cloud_se": 0.03, "state": 0.21, "state_se": 0.02}
-    for encoder, cloud in (("equivdp3", result), ("blind", {"cloud": None, "cloud_se": None})):
+    for encoder, cloud in (("equivdp3", result), ("proprio", {"cloud": None, "cloud_se": None})):
         path = tree.run_dir("pick_place_sides", encoder, 10, 42) / "sensitivity.json"
         atomic_write_json(path, {**result, **cloud, "episodes": "val"})
     col = collect_runs(tree.root)
     assert sorted((s.run.encoder, s.cloud) for s in col.sensitivities) == [
-        ("blind", None),
         ("equivdp3", 0.42),
+        ("proprio", None),
     ]
     text = build_report(tree.root, tmp_path / "r", figures=False).read_text()
     section = text.split("## Cloud sensitivity (offline)")[1].split("\n## ")[0]
     assert "| 0.420 +- 0.030 | 0.210 +- 0.020 | 2.00 | val |" in section
-    assert "| - | 0.210 +- 0.020 | - | val |" in section  # the blind control: no latent
-    (tree.run_dir("pick_place_sides", "blind", 10, 42) / "sensitivity.json").write_text("{")
+    assert "| - | 0.210 +- 0.020 | - | val |" in section  # no cloud latent
+    (tree.run_dir("pick_place_sides", "proprio", 10, 42) / "sensitivity.json").write_text("{")
     col = collect_runs(tree.root)
     assert len(col.sensitivities) == 1 and any("sensitivity" in w for w in col.warnings)
 

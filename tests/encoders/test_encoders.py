@@ -6,9 +6,10 @@ import torch
 from equivdp3.encoders import InvalidPointCloud, UnknownEncoder, available, make
 from equivdp3.encoders.invariance import PAPER_PARAMETERS, seeded_encoder
 from equivdp3.encoders.synthetic import structured_clouds
+from equivdp3.spec import ENCODERS, SIGHTED_ENCODERS
 
-NAMES = ["equivdp3", "pointnet", "pointnet_aug", "dgcnn", "pct", "blind"]
-SIGHTED = [n for n in NAMES if n != "blind"]
+NAMES = list(ENCODERS)
+SIGHTED = list(SIGHTED_ENCODERS)
 
 
 @pytest.fixture(scope="module")
@@ -16,7 +17,7 @@ def clouds():
     return structured_clouds(3, 96, torch.Generator().manual_seed(1)).float()
 
 
-def test_registry_lists_all_six_and_names_unknown_ones():
+def test_registry_lists_every_encoder_and_names_unknown_ones():
     assert sorted(available()) == sorted(NAMES)
     with pytest.raises(UnknownEncoder, match="available"):
         make("pointnet++")
@@ -97,8 +98,25 @@ def test_device_mismatch_is_named(name):
         enc(torch.zeros(1, 4, 3, device="meta"))
 
 
-def test_blind_consumes_no_cloud():
-    enc = make("blind")
+def test_blind_is_its_inner_encoder_fed_zero_clouds(clouds):
+    """The paper's blind control: EquivDP3's encoder on a zeroed cloud, whatever it is shown."""
+    blind = seeded_encoder("blind", 0).eval()
+    inner = seeded_encoder("equivdp3", 0).eval()
+    inner.load_state_dict(blind.inner.state_dict())
+    assert blind.num_parameters() == inner.num_parameters()
+    with torch.no_grad():
+        z = blind(clouds)
+        torch.testing.assert_close(z, inner(torch.zeros_like(clouds)))
+        torch.testing.assert_close(z, blind(torch.randn_like(clouds)))
+    assert z.shape == (3, inner.latent_dim) and z.norm() > 0
+    blind.train()(clouds).sum().backward()  # a learned constant: its output layers train
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in blind.parameters())
+    with pytest.raises(ValueError, match="sighted"):
+        make("blind", inner="proprio")
+
+
+def test_proprio_consumes_no_cloud():
+    enc = make("proprio")
     z = enc(torch.randn(5, 32, 3))
     assert z.shape == (5, 0) and enc.num_parameters() == 0
 

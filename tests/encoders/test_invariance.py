@@ -15,6 +15,7 @@ from equivdp3.encoders.invariance import (
     run_invariance_check,
 )
 from equivdp3.encoders.synthetic import random_scales, structured_clouds
+from equivdp3.spec import ENCODERS
 
 
 @pytest.fixture(scope="module")
@@ -85,8 +86,9 @@ def test_encoder_table_lists_every_encoder():
     assert (
         "| equivdp3 | 130,368 | 127k | 128 | permutation, rotation, translation, scale |" in table
     )
-    assert "| blind | 0 | 0 | 0 |" in table
-    assert len(table.splitlines()) == 2 + 6
+    assert "| blind | 130,368 | 127k | 128 |" in table
+    assert "| proprio | 0 | 0 | 0 |" in table
+    assert len(table.splitlines()) == 2 + len(ENCODERS)
 
 
 def test_cli_commands():

@@ -67,7 +67,8 @@ def test_every_encoder_plugs_in(name):
 
 
 def test_blind_and_paper_conditioning_widths():
-    assert tiny("blind").cond_dim == 128
+    assert tiny("blind").cond_dim == tiny("equivdp3").cond_dim  # the paper's: same architecture
+    assert tiny("proprio").cond_dim == 128
     if "pointnet_aug" in encoders.available():
         assert tiny("pointnet_aug").encoder.group == 2  # T_obs clouds share a rotation
 
@@ -136,7 +137,7 @@ def test_save_load_round_trip_and_mismatches(tmp_path):
     with pytest.raises(CheckpointMismatch, match="shape mismatches"):
         DP3Planner.from_pretrained(tmp_path / "p")
     meta["planner"]["down_dims"] = [16, 32, 64]
-    meta["planner"]["encoder"] = "blind"
+    meta["planner"]["encoder"] = "proprio"
     meta.pop("encoder_class")
     (tmp_path / "p" / "config.json").write_text(json.dumps(meta))
     with pytest.raises(CheckpointMismatch, match="unexpected tensors.*encoder"):
@@ -173,7 +174,7 @@ def test_normalizer_bounds_the_gain_of_nearly_constant_dims():
 def test_planner_pins_constant_commands(tmp_path):
     """Command entries the training data never varies come out at their training value
     exactly, whatever the network predicts; the mask travels with the saved model."""
-    cfg = preset("cpu", encoder="blind", state_dim=5, action_dim=4, horizon=8, n_action_steps=4)
+    cfg = preset("cpu", encoder="proprio", state_dim=5, action_dim=4, horizon=8, n_action_steps=4)
     planner = DP3Planner(cfg, seed=0)
     action = torch.randn(50, 4)
     action[:, 2] = 0.793
@@ -185,6 +186,26 @@ def test_planner_pins_constant_commands(tmp_path):
     assert loaded.action_normalizer.constant.tolist() == [False, False, True, False]
     assert np.all(chunk[:, 2] == np.float32(0.793))
     assert np.ptp(chunk[:, 0]) > 0  # the others are predicted
+
+
+def test_planner_snaps_entries_inside_the_deadband_to_zero(tmp_path):
+    """Predicted entries within their deadband of zero come out as exactly zero (a standing
+    base instead of stepping in place); the thresholds travel with the saved model."""
+    cfg = preset("cpu", encoder="proprio", state_dim=5, action_dim=4, horizon=8, n_action_steps=4)
+    obs = {"point_cloud": np.zeros((16, 3), np.float32), "state": np.zeros(5, np.float32)}
+    chunks = {}
+    for band in ((), (0.0, 10.0, 0.0, 0.0)):
+        torch.manual_seed(0)  # the same weights and normalisers, only the deadband differs
+        planner = DP3Planner(cfg.replace(action_deadband=band), seed=0)
+        planner.fit_normalizers(torch.randn(50, 4), torch.randn(50, 5))
+        planner.save_pretrained(tmp_path / str(len(band)))
+        loaded = DP3Planner.from_pretrained(tmp_path / str(len(band)))
+        assert loaded.config.action_deadband == band
+        chunks[len(band)] = loaded.predict_action_chunk([obs, obs])
+    assert np.all(chunks[0][:, 1] != 0) and np.all(chunks[4][:, 1] == 0)
+    np.testing.assert_array_equal(chunks[4][:, [0, 2, 3]], chunks[0][:, [0, 2, 3]])
+    with pytest.raises(PolicyConfigError, match="action_deadband"):
+        cfg.replace(action_deadband=(0.1,))
 
 
 def test_gemm_conv_matches_conv1d():
@@ -247,7 +268,7 @@ def test_auto_precision_follows_the_cpu_flags(monkeypatch):
     """``auto`` takes the bf16 copy only where the CPU has AMX bf16 tiles (faked both ways)."""
     from equivdp3.policy import planner as planner_module
 
-    planner = tiny("blind")
+    planner = tiny("proprio")
     monkeypatch.setattr(planner_module, "AUTO_BF16_MIN_PARAMS", 0)
     monkeypatch.setattr(planner_module, "has_cpu_flag", lambda flag: flag != "amx_bf16")
     assert planner.set_inference("auto") == "fp32"  # AVX512-BF16 and the rest are not enough

@@ -1,5 +1,6 @@
 """The offline sensitivity measure: a planner trained where only the cloud matters moves
-its plan with the cloud latent, the blind one has none, a cloud-deaf one shows zero."""
+its plan with the cloud latent, the blind one (a constant latent) and a cloud-deaf one show
+zero, one without a cloud latent has none."""
 
 from __future__ import annotations
 
@@ -32,7 +33,17 @@ def test_a_planner_that_reads_the_shape_is_moved_by_its_cloud(shapes_runs):
 
 
 def test_the_blind_planner_has_no_cloud_sensitivity(shapes_runs):
+    """The paper's blind control: its cloud latent is a constant, so moving the cloud part
+    of the conditioning along its (zero) spread changes nothing."""
     result = run_sensitivity(shapes_runs["blind"], FAST)
+    assert result["cloud"] == 0.0 and result["ratio"] == 0.0 and result["state"] > 0
+
+
+def test_a_planner_without_a_cloud_latent_has_none(tiny_planner):
+    planner = tiny_planner(encoder="proprio")
+    c = planner.config
+    points, state = torch.randn(4, c.n_obs_steps, 32, 3), torch.randn(4, c.n_obs_steps, c.state_dim)
+    result = chunk_sensitivity(planner, points, state, FAST)
     assert result["cloud"] is None and result["ratio"] is None and result["state"] > 0
 
 

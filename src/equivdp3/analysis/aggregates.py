@@ -17,7 +17,14 @@ import math
 from dataclasses import dataclass, field
 
 from equivdp3.analysis.cells import CellKey, Cells
-from equivdp3.analysis.labels import BLIND, HIGH_DATA, LOW_DATA, SIGHTED, order_encoders
+from equivdp3.analysis.labels import (
+    BLIND,
+    HIGH_DATA,
+    LOW_DATA,
+    SIGHTED,
+    is_sighted,
+    order_encoders,
+)
 from equivdp3.analysis.stats import fisher_p, mean, sample_sd
 from equivdp3.spec import PAPER_TASKS
 
@@ -138,7 +145,7 @@ def blind_gaps(cells: Cells) -> list[BlindGap]:
         if key.encoder != BLIND:
             continue
         for enc in order_encoders(set(SIGHTED) | {k.encoder for k in cells}):
-            if enc in (BLIND, "expert"):
+            if not is_sighted(enc):
                 continue
             seen = cells.get(CellKey(key.task, enc, key.n_demo, key.condition))
             if seen is None:

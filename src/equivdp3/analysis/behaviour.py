@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 from equivdp3.analysis.cells import CellKey, Cells
 from equivdp3.analysis.collect import Collection
-from equivdp3.analysis.labels import BLIND, EXPERT, SUBGOALS, order_encoders
+from equivdp3.analysis.labels import SUBGOALS, is_sighted, order_encoders
 from equivdp3.analysis.stats import mean, median, quantile, sample_sd
 
 
@@ -157,7 +157,7 @@ def matched_success(cells: Cells, tolerance: float = 5.0) -> list[MatchedSetting
     stats = length_stats(cells)
     groups: dict[tuple, list[LengthStats]] = {}
     for key, st in stats.items():
-        if key.n_demo is None or key.encoder in (BLIND, EXPERT):
+        if key.n_demo is None or not is_sighted(key.encoder):
             continue
         groups.setdefault((key.task, key.condition, key.n_demo), []).append(st)
     out = []

@@ -27,7 +27,7 @@ from typing import Any
 from equivdp3.analysis.exceptions import MalformedRun, RunsNotFound
 from equivdp3.analysis.labels import EXPERT
 from equivdp3.io import read_jsonl
-from equivdp3.layout import PROBES, SENSITIVITY, SNAPSHOTS
+from equivdp3.layout import INVARIANCE, PROBES, SENSITIVITY, SNAPSHOTS
 from equivdp3.records import EpisodeRecord
 
 log = logging.getLogger(__name__)
@@ -115,6 +115,20 @@ class Sensitivity:
     episodes: str
 
 
+@dataclass(frozen=True)
+class InvarianceRow:
+    """One encoder's row of ``check-invariance --out``: mean relative latent errors."""
+
+    label: str
+    encoder: str
+    layernorm: bool
+    trials: int
+    num_points: int
+    rotation: float
+    translation: float
+    scale: float
+
+
 @dataclass
 class Collection:
     """Everything discovered: pooled evaluations plus the problems met on the way."""
@@ -126,6 +140,7 @@ class Collection:
     curves: list[CurvePoint] = field(default_factory=list)
     probes: list[ProbePoint] = field(default_factory=list)
     sensitivities: list[Sensitivity] = field(default_factory=list)
+    invariance: list[InvarianceRow] = field(default_factory=list)
 
 
 def _load_config(path: Path) -> dict[str, Any]:
@@ -317,6 +332,7 @@ def collect_runs(root: str | Path, strict: bool = False) -> Collection:
         curves=_collect_curves(root, warnings, strict),
         probes=_collect_probes(root, warnings, strict),
         sensitivities=_collect_sensitivities(root, warnings, strict),
+        invariance=_collect_invariance(root, warnings, strict),
     )
 
 
@@ -437,6 +453,42 @@ def _collect_sensitivities(root: Path, warnings: list[str], strict: bool) -> lis
                 raise
             warnings.append(f"skipped {path.relative_to(root)}: {err}")
     return out
+
+
+def _collect_invariance(root: Path, warnings: list[str], strict: bool) -> list[InvarianceRow]:
+    """``<runs>/invariance.json`` (``equivdp3 check-invariance --out``), where present."""
+    path = root / INVARIANCE
+    if not path.is_file():
+        return []
+    try:
+        try:
+            return [
+                InvarianceRow(
+                    r["label"],
+                    r["encoder"],
+                    bool(r["config"].get("layernorm", True)),
+                    int(r["trials"]),
+                    int(r["num_points"]),
+                    float(r["rotation"]),
+                    float(r["translation"]),
+                    float(r["scale"]),
+                )
+                for r in json.loads(path.read_text())["results"]
+            ]
+        except (
+            OSError,
+            json.JSONDecodeError,
+            KeyError,
+            TypeError,
+            ValueError,
+            AttributeError,
+        ) as err:
+            raise MalformedRun(f"not a check-invariance result ({err!r})", path) from None
+    except MalformedRun as err:
+        if strict:
+            raise
+        warnings.append(f"skipped {INVARIANCE}: {err}")
+        return []
 
 
 def _warn_ambiguous(evaluations: list[Evaluation], warnings: list[str]) -> None:

@@ -29,11 +29,11 @@ from equivdp3.analysis.labels import (
     LATENCY_BUDGET_MS,
     LOW_DATA,
     encoder_label,
+    is_sighted,
     order_encoders,
 )
 from equivdp3.analysis.results import Results
 from equivdp3.analysis.stats import mean, wilson_interval
-from equivdp3.analysis.tables import is_sighted
 from equivdp3.spec import PAPER_TASKS
 
 REPRODUCED = "reproduced"

@@ -5,17 +5,30 @@ The order of encoders follows the paper's main table, so rows and columns line u
 
 from __future__ import annotations
 
-from equivdp3.spec import CONDITIONS, TASK_SPECS, TASKS
+from equivdp3.spec import (
+    CLOUDLESS_ENCODERS,
+    CONDITIONS,
+    ENCODERS,
+    SIGHTED_ENCODERS,
+    TASK_SPECS,
+    TASKS,
+)
 
 TASK_LABELS: dict[str, str] = {name: t.label for name, t in TASK_SPECS.items()}
 TASK_TITLES: dict[str, str] = {name: t.title for name, t in TASK_SPECS.items()}
 
 CONDITION_LABELS: dict[str, str] = {"id": "ID", "ood": "OOD", "camera": "Camera"}
 
-SIGHTED: tuple[str, ...] = ("equivdp3", "pointnet", "pointnet_aug", "dgcnn", "pct")
+SIGHTED = SIGHTED_ENCODERS
 BLIND = "blind"
 EXPERT = "expert"
-ENCODERS: tuple[str, ...] = (*SIGHTED, BLIND)
+
+
+def is_sighted(encoder: str) -> bool:
+    """A learned planner that sees the cloud (not a cloudless control, not the expert)."""
+    return encoder not in (*CLOUDLESS_ENCODERS, EXPERT)
+
+
 ENCODER_LABELS: dict[str, str] = {
     "equivdp3": "EquivDP3 (ours)",
     "pointnet": "PointNet",
@@ -23,6 +36,7 @@ ENCODER_LABELS: dict[str, str] = {
     "dgcnn": "DGCNN",
     "pct": "PCT",
     "blind": "Blind",
+    "proprio": "Proprio-only",
     "expert": "Expert (scripted)",
 }
 

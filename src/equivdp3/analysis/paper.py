@@ -163,3 +163,12 @@ OOD_DROP_TASK1_N100: dict[str, float] = {
     "pointnet": 27.0,
     "dgcnn": 29.0,
 }
+
+# Table I (empirical invariance check): mean relative latent error ||f(gP) - f(P)|| / ||f(P)||
+# per group (rotation, translation, scale), keyed by (encoder, LayerNorm on). The last row is
+# EquivDP3 with its LayerNorms disabled: scale invariance goes, R and t stay.
+INVARIANCE_TABLE_I: dict[tuple[str, bool], tuple[float, float, float]] = {
+    ("equivdp3", True): (3.9e-7, 2.7e-7, 3.8e-7),
+    ("pointnet", True): (2.3e-1, 5.3e-1, 1.5e-1),
+    ("equivdp3", False): (4.1e-7, 6.0e-7, 5.2),
+}

@@ -30,6 +30,7 @@ from equivdp3.analysis.labels import (
     budgets_order,
     condition_label,
     encoder_label,
+    is_sighted,
     order_conditions,
     order_encoders,
     order_tasks,
@@ -42,7 +43,6 @@ from equivdp3.analysis.tables import (
     cell_text,
     fmt,
     fmt_p,
-    is_sighted,
     main_table,
     main_table_latex,
     markdown_table,
@@ -605,6 +605,7 @@ def build_report(
     lines = [
         *_section_overview(res),
         *_section_provenance(res),
+        *_section_invariance(res),
         *_section_main(res, out / "tables"),
         *_section_aggregates(res),
         *_section_drops(res),
@@ -785,9 +786,43 @@ def _section_sensitivity(res: Results) -> list[str]:
         "chunk (RMS, normalised command units) per unit step of the cloud latent and of the "
         "state features, each step a fixed fraction of every dimension's spread, with the "
         "DDIM noise held fixed (mean +- standard error over windows). A planner that ignores "
-        "its cloud has a cloud sensitivity near zero; the blind control has no cloud latent.",
+        "its cloud has a cloud sensitivity near zero; the blind control's latent is a constant "
+        "(exactly zero) and the proprio-only control has no cloud latent (-).",
         "",
         markdown_table(headers, rows),
+    ]
+
+
+def _section_invariance(res: Results) -> list[str]:
+    """Our invariance check beside the paper's Table I, where ``invariance.json`` was written."""
+    found = res.collection.invariance
+    if not found:
+        return []
+
+    def cell(value: float, paper_value: float | None) -> str:
+        return f"{value:.1e}" + ("" if paper_value is None else f" ({paper_value:.1e})")
+
+    rows = []
+    for r in found:
+        ref = paper.INVARIANCE_TABLE_I.get((r.encoder, r.layernorm))
+        rows.append(
+            [r.label]
+            + [
+                cell(v, None if ref is None else ref[i])
+                for i, v in enumerate((r.rotation, r.translation, r.scale))
+            ]
+        )
+    first = found[0]
+    return [
+        "## Invariance (the paper's Table I)",
+        "",
+        "Mean relative latent error ||f(gP) - f(P)|| / ||f(P)|| over "
+        f"{first.trials} random transforms of structured clouds of {first.num_points} points, "
+        "float32, encoders fresh from the seed (`equivdp3 check-invariance --out`); the "
+        "paper's value in brackets where it has the row.",
+        "",
+        markdown_table(["encoder", "rotation", "translation", "scale"], rows),
+        "",
     ]
 
 

@@ -11,7 +11,6 @@ from collections.abc import Sequence
 
 from equivdp3.analysis.cells import Cell, CellKey, Cells
 from equivdp3.analysis.labels import (
-    BLIND,
     EXPERT,
     budgets_order,
     condition_label,
@@ -120,7 +119,3 @@ def main_table_latex(cells: Cells) -> str:
         ),
         label="tab:main-results-reproduced",
     )
-
-
-def is_sighted(encoder: str) -> bool:
-    return encoder not in (BLIND, EXPERT)

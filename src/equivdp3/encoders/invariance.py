@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import torch
 
@@ -17,6 +18,8 @@ from equivdp3.encoders.exceptions import InvalidPointCloud
 from equivdp3.encoders.pointnet import random_rotations
 from equivdp3.encoders.registry import available, make
 from equivdp3.encoders.synthetic import random_scales, random_translations, structured_clouds
+from equivdp3.io import atomic_write_json
+from equivdp3.stamp import stamp
 
 GROUPS = ("rotation", "translation", "scale")
 
@@ -42,7 +45,8 @@ PAPER_PARAMETERS = {
     "pointnet_aug": 76_000,
     "dgcnn": 117_000,
     "pct": 282_000,
-    "blind": 0,
+    "blind": 127_000,  # the paper's blind control keeps EquivDP3's encoder
+    "proprio": 0,
 }
 
 
@@ -166,6 +170,15 @@ def format_results(results: list[InvarianceResult], fmt: str = "md") -> str:
                 f"{r.label}: R {r.rotation_max:.1e}, t {r.translation_max:.1e}, s {r.scale_max:.1e}"
             )
     return "\n".join(lines)
+
+
+def save_results(results: list[InvarianceResult], path: str | Path) -> Path:
+    """Write the results with the stamp of the code and machine that measured them
+    (atomically); ``equivdp3 report`` sets them beside the paper's Table I when the file is
+    ``<runs>/invariance.json``."""
+    path = Path(path)
+    atomic_write_json(path, {"stamp": stamp(), "results": [asdict(r) for r in results]})
+    return path
 
 
 def encoder_table() -> str:

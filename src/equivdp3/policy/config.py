@@ -52,10 +52,16 @@ class PlannerConfig:
     # clamped to +-state_clip. DP3 has neither (see docs/learning.md: they decide success)
     state_min_span: float = 0.02
     state_clip: float | None = 2.0
+    # action entries predicted within +-deadband of zero come out as exactly zero: one
+    # threshold per entry, () for none, None for the default training fills in (on a 23-d
+    # command dataset spec.Command.deadband(): stand instead of stepping in place)
+    action_deadband: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         self.down_dims = tuple(int(d) for d in self.down_dims)
         self.state_mlp_dims = tuple(int(d) for d in self.state_mlp_dims)
+        if self.action_deadband is not None:
+            self.action_deadband = tuple(float(v) for v in self.action_deadband)
         self.encoder_kwargs = dict(self.encoder_kwargs)
         positive = (
             "state_dim action_dim num_points n_obs_steps horizon n_action_steps kernel_size "
@@ -102,6 +108,13 @@ class PlannerConfig:
             raise PolicyConfigError(f"state_min_span must be >= 0, got {self.state_min_span}")
         if self.state_clip is not None and self.state_clip <= 0:
             raise PolicyConfigError(f"state_clip must be > 0 or None, got {self.state_clip}")
+        if self.action_deadband and (
+            len(self.action_deadband) != self.action_dim or min(self.action_deadband) < 0
+        ):
+            raise PolicyConfigError(
+                f"action_deadband must hold {self.action_dim} thresholds >= 0 (or none), got "
+                f"{self.action_deadband}"
+            )
         if self.cloud_normalisation not in CLOUD_NORMALISATIONS:
             raise PolicyConfigError(
                 f"cloud_normalisation must be one of {CLOUD_NORMALISATIONS}, got "
@@ -117,6 +130,8 @@ class PlannerConfig:
         out = dataclasses.asdict(self)
         out["down_dims"] = list(self.down_dims)
         out["state_mlp_dims"] = list(self.state_mlp_dims)
+        if self.action_deadband is not None:
+            out["action_deadband"] = list(self.action_deadband)
         return out
 
     @classmethod

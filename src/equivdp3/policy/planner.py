@@ -2,7 +2,7 @@
 
 Conditioning (per observation step t of T_obs): o_t = [z_pc(P_t); MLP_s(p_t)] with MLP_s the
 two-layer Linear(S, 64) -> ReLU -> Linear(64, 64) on the min-max normalised proprioception;
-o_cond = [o_1; ...; o_T] (384-d for a 128-d encoder, 128-d for blind).
+o_cond = [o_1; ...; o_T] (384-d for a 128-d encoder, 192-d for the width-0 ``proprio`` control).
 
 Training (DDPM, K = 100, squaredcos_cap_v2): x0 = normalised action window (H x A),
 x_k = sqrt(abar_k) x0 + sqrt(1 - abar_k) eps, loss = ||f(x_k, k, o_cond) - x0||^2 (the
@@ -49,7 +49,7 @@ def build_encoder(config: PlannerConfig) -> encoders.PointCloudEncoder:
     kwargs = dict(config.encoder_kwargs)
     factory = encoders.encoder_class(config.encoder)
     params = inspect.signature(factory).parameters
-    if "latent_dim" in params and config.encoder != "blind":
+    if "latent_dim" in params:
         kwargs.setdefault("latent_dim", config.latent_dim)
     if "group" in params:
         kwargs.setdefault("group", config.n_obs_steps)
@@ -285,6 +285,9 @@ class DP3Planner(nn.Module):
             (cond.shape[0], c.horizon, c.action_dim), generator=gen, dtype=torch.float32
         )
         x = self.action_normalizer.unnormalize(self.denoise(cond, noise.to(self.device)))
+        if c.action_deadband:
+            band = torch.tensor(c.action_deadband, dtype=x.dtype, device=x.device)
+            x = torch.where(x.abs() < band, torch.zeros_like(x), x)
         self.train(was_training)
         if return_window:
             return x

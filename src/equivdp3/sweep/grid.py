@@ -17,11 +17,9 @@ from typing import Any
 import yaml
 
 from equivdp3.eval.probes import PROBES
-from equivdp3.spec import CONDITIONS, TASKS
+from equivdp3.spec import CONDITIONS, ENCODERS, TASKS
 from equivdp3.sweep.exceptions import GridError
 
-ENCODERS = ("equivdp3", "pointnet", "pointnet_aug", "dgcnn", "pct", "blind")
-BLIND = "blind"  # the control without a cloud: perception probes do not apply to it
 RUNNERS = ("sync", "threaded")
 BUILTIN_GRIDS = ("paper", "cpu", "curves", "quickstart", "task1", "wide", "sides")
 # options of equivdp3.mimicgen.generate.run_command (what `equivdp3 generate` takes) a

@@ -12,8 +12,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from equivdp3.layout import eval_dir, snapshot_dir
+from equivdp3.spec import CLOUDLESS_ENCODERS
 from equivdp3.sweep.exceptions import DatasetMissing, GridError
-from equivdp3.sweep.grid import BLIND, Grid
+from equivdp3.sweep.grid import Grid
 from equivdp3.sweep.jobs import (
     Chain,
     EvalJob,
@@ -57,7 +58,7 @@ def plan(
                         evals += _eval_jobs(
                             grid, str(snap), task, snap, label, grid.curve_conditions, snap.name
                         )
-                    for probe in grid.probes if encoder != BLIND else ():  # sees no cloud
+                    for probe in grid.probes if encoder not in CLOUDLESS_ENCODERS else ():
                         evals += _eval_jobs(
                             grid,
                             str(run_dir),

@@ -35,6 +35,7 @@ from equivdp3.io import (
 )
 from equivdp3.layout import SNAPSHOTS, snapshot_dir
 from equivdp3.policy import DP3Planner
+from equivdp3.spec import COMMAND_DIM, Command
 from equivdp3.stamp import stamp
 from equivdp3.train.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from equivdp3.train.config import TrainConfig
@@ -193,8 +194,14 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
     device = resolve_device(cfg.device)
     ds = validate(cfg.dataset, check_values=False)
     split = make_split(ds.n_episodes, cfg.n_demo, cfg.val_fraction, cfg.split_seed)
+    deadband = cfg.policy.action_deadband
+    if deadband is None:
+        deadband = Command.deadband() if ds.action_dim == COMMAND_DIM else ()
     policy_cfg = cfg.policy.replace(
-        state_dim=ds.state_dim, action_dim=ds.action_dim, num_points=ds.num_points
+        state_dim=ds.state_dim,
+        action_dim=ds.action_dim,
+        num_points=ds.num_points,
+        action_deadband=deadband,
     )
     train_cfg = TrainConfig.from_dict({**cfg.to_dict(), "policy": policy_cfg.to_dict()})
 

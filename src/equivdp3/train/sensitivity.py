@@ -8,7 +8,8 @@ fixed, and the change of the executed chunk (RMS over its steps and non-constant
 entries, in the planner's normalised units, where the training range is [-1, 1]) is divided
 by ``epsilon``. The two numbers are comparable: each says how far the plan moves when its
 input moves by a typical amount. A planner that ignores its cloud has a cloud sensitivity
-near zero next to its state sensitivity; the blind control has no cloud latent at all.
+near zero next to its state sensitivity; the blind control's (a constant latent) is exactly
+zero, and ``proprio``, without a cloud latent, has none.
 
 What it does not tell: that the cloud is used *well*. The perception probes (``eval
 --probe``) measure what the dependence does to success.
@@ -73,10 +74,9 @@ def chunk_sensitivity(
         return window[:, steps][..., live]
 
     base = executed(parts)
-    mask = torch.zeros(parts.shape[-1], dtype=torch.bool)
     result: dict = {}
     for name, dims in (("cloud", slice(0, latent)), ("state", slice(latent, None))):
-        part = mask.clone()
+        part = torch.zeros(parts.shape[-1], dtype=torch.bool)
         part[dims] = True
         if not part.any():
             result[name], result[f"{name}_se"] = None, None
