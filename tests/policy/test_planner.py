@@ -18,6 +18,7 @@ from equivdp3.policy import (
 )
 from equivdp3.policy.fast import GemmConv1d, inference_copy
 from equivdp3.policy.normalizer import MinMaxNormalizer
+from equivdp3.policy.planner import apply_deadband
 from equivdp3.policy.unet import ConditionalUnet1D
 
 TINY = dict(down_dims=(16, 32, 64), step_embed_dim=16, state_dim=5, action_dim=4, num_points=32)
@@ -206,6 +207,15 @@ def test_planner_snaps_entries_inside_the_deadband_to_zero(tmp_path):
     np.testing.assert_array_equal(chunks[4][:, [0, 2, 3]], chunks[0][:, [0, 2, 3]])
     with pytest.raises(PolicyConfigError, match="action_deadband"):
         cfg.replace(action_deadband=(0.1,))
+
+
+def test_the_deadband_stands_only_when_every_banded_entry_is_inside():
+    """A small heading correction while walking is kept: the banded entries go to zero
+    together, at the steps where all of them are inside their thresholds."""
+    x = torch.tensor([[0.02, 0.01, 0.5], [0.02, 0.04, 0.5], [0.0, 0.0, 0.0]])
+    band = torch.tensor([0.03, 0.03, 0.0])
+    out = apply_deadband(x, band)
+    torch.testing.assert_close(out, torch.tensor([[0.0, 0.0, 0.5], [0.02, 0.04, 0.5], [0.0] * 3]))
 
 
 def test_gemm_conv_matches_conv1d():

@@ -52,9 +52,10 @@ class PlannerConfig:
     # clamped to +-state_clip. DP3 has neither (see docs/learning.md: they decide success)
     state_min_span: float = 0.02
     state_clip: float | None = 2.0
-    # action entries predicted within +-deadband of zero come out as exactly zero: one
-    # threshold per entry, () for none, None for the default training fills in (on a 23-d
-    # command dataset spec.Command.deadband(): stand instead of stepping in place)
+    # one threshold per action entry (0: none), () for none, None for the default training
+    # fills in (on a 23-d command dataset spec.Command.deadband()): at a step where every
+    # entry with a threshold is predicted inside it, those entries come out as exactly zero
+    # (the base stands instead of stepping in place)
     action_deadband: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:

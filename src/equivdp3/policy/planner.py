@@ -81,6 +81,15 @@ def resolve_precision(precision: str, unet_parameters: int, device: str | torch.
     return "bf16" if big and bf16_matrix_units(torch.device(device)) else "fp32"
 
 
+def apply_deadband(x: torch.Tensor, band: torch.Tensor) -> torch.Tensor:
+    """Zero the entries that have a threshold, together, at the steps where every one of
+    them is inside it: a decision to stand, which leaves a small heading correction alone
+    while the base walks (the experts never command a whole base velocity inside it)."""
+    banded = band > 0
+    stand = ((x.abs() < band) | ~banded).all(dim=-1, keepdim=True)
+    return torch.where(stand & banded, torch.zeros_like(x), x)
+
+
 class DP3Planner(nn.Module):
     """See the module docstring. ``device`` is where weights and computation live; ``seed``
     seeds the generator of the DDIM initial noise (re-seeded by ``reset(seed)``)."""
@@ -286,8 +295,7 @@ class DP3Planner(nn.Module):
         )
         x = self.action_normalizer.unnormalize(self.denoise(cond, noise.to(self.device)))
         if c.action_deadband:
-            band = torch.tensor(c.action_deadband, dtype=x.dtype, device=x.device)
-            x = torch.where(x.abs() < band, torch.zeros_like(x), x)
+            x = apply_deadband(x, torch.tensor(c.action_deadband, dtype=x.dtype, device=x.device))
         self.train(was_training)
         if return_window:
             return x
