@@ -19,3 +19,9 @@ class NotEnoughEpisodes(DatasetError):
 
 class DatasetLocked(DatasetError):
     """Another live process is appending to the same store."""
+
+
+class DatasetCorrupt(DatasetError):
+    """Bytes on disk that do not decode, or decode to other values than were written (a
+    torn or flipped chunk, a deleted chunk, torn metadata): the store must be regenerated
+    or restored."""

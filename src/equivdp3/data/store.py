@@ -10,6 +10,12 @@ Layout (zarr format 3 by default, format 2 read and optionally written)::
     root attributes   task, condition, generator, seeds, units, frames, equivdp3_version,
                       episode_meta (one dict per episode)
 
+Integrity: the writer records a CRC-32 of each episode's frames per array in its
+``episode_meta`` entry (``crc32``); reading a whole episode (``episode``, ``load``,
+``validate``) checks it, so a flipped or deleted chunk (zarr reads a missing chunk as zeros)
+is a ``DatasetCorrupt`` naming the episode, not silently different data. Stores without the
+record (DP3's, or written before it) are read unchecked.
+
 Durability: ``episode_ends`` is the commit record. An episode's frames are appended first,
 its ``episode_meta`` entry next, and its end index last, so a crash at any point leaves a
 store whose first ``len(episode_ends)`` episodes are complete. Readers trust
@@ -20,7 +26,9 @@ store whose first ``len(episode_ends)`` episodes are complete. Readers trust
 from __future__ import annotations
 
 import contextlib
+import json
 import os
+import zlib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,7 +36,12 @@ from typing import Any
 
 import numpy as np
 
-from equivdp3.data.exceptions import DatasetError, DatasetLocked, NotEnoughEpisodes
+from equivdp3.data.exceptions import (
+    DatasetCorrupt,
+    DatasetError,
+    DatasetLocked,
+    NotEnoughEpisodes,
+)
 from equivdp3.io import exclusive_lock
 
 POINT_CLOUD = "data/point_cloud"
@@ -40,6 +53,10 @@ REQUIRED_ATTRS = ("task", "condition", "generator", "seeds", "units", "frames")
 # attributes that identify what a store holds: reopening with other values is refused
 IDENTITY_ATTRS = ("task", "condition")
 WRITER_ATTRS = ("episode_meta", "equivdp3_version")
+CRC = "crc32"  # the episode_meta key holding {array: CRC-32 of the episode's float32 frames}
+# what zarr and its codecs raise on bytes that do not decode (blosc, zstd, torn JSON)
+DECODE_ERRORS = (RuntimeError, ValueError, TypeError, OSError, json.JSONDecodeError)
+REMEDY = "the store is damaged on disk: regenerate it (delete it and run generate again) or restore a copy"
 
 
 def _zarr():
@@ -57,6 +74,24 @@ def _open_group(path: str | os.PathLike, mode: str):
             f"no zarr group at {path} ({type(e).__name__}); expected a DP3-layout store "
             "with data/point_cloud, data/state, data/action and meta/episode_ends"
         ) from None
+    except DECODE_ERRORS as e:
+        raise DatasetCorrupt(
+            f"{path}: its group metadata (zarr.json; .zgroup/.zattrs in format 2) does not "
+            f"decode ({e}); {REMEDY}"
+        ) from None
+
+
+def _crc(values: np.ndarray) -> int:
+    return zlib.crc32(np.ascontiguousarray(values, dtype=np.float32).tobytes())
+
+
+def _read(arr, name: str, start: int, stop: int) -> np.ndarray:
+    try:
+        return arr[start:stop]
+    except DECODE_ERRORS as e:
+        raise DatasetCorrupt(
+            f"frames {start}-{stop} do not decode ({type(e).__name__}: {e}); {REMEDY}", name
+        ) from None
 
 
 def _get_array(root, name: str):
@@ -64,6 +99,11 @@ def _get_array(root, name: str):
         node = root[name]
     except KeyError:
         node = None
+    except DECODE_ERRORS as e:
+        raise DatasetCorrupt(
+            f"its array metadata (zarr.json; .zarray in format 2) does not decode ({e}); {REMEDY}",
+            name,
+        ) from None
     if node is None or not hasattr(node, "shape"):
         present = sorted(_list_arrays(root))
         raise DatasetError(
@@ -89,7 +129,7 @@ def _read_episode_ends(root, *, repair: bool = False) -> np.ndarray:
         raise DatasetError(f"expected a 1-D array, got shape {arr.shape}", array=EPISODE_ENDS)
     if not np.issubdtype(arr.dtype, np.integer):
         raise DatasetError(f"expected integers, got dtype {arr.dtype}", array=EPISODE_ENDS)
-    ends = np.asarray(arr[:], dtype=np.int64)
+    ends = np.asarray(_read(arr, EPISODE_ENDS, 0, arr.shape[0]), dtype=np.int64)
     if repair:
         # a crash between resizing episode_ends and writing its chunk leaves fill values
         # (0) at the tail; such entries were never committed
@@ -157,7 +197,7 @@ class ReplayDataset:
         for key in root["data"].array_keys():
             name = f"data/{key}"
             if name not in CORE_ARRAYS:
-                arrays[name] = root[name]
+                arrays[name] = _get_array(root, name)
                 extras.append(key)
         n_frames = int(ends[-1]) if len(ends) else 0
         for name, arr in arrays.items():
@@ -199,6 +239,13 @@ class ReplayDataset:
 
     @property
     def episode_meta(self) -> list[dict]:
+        """The writer's per-episode dicts, without its integrity record."""
+        return [
+            {k: v for k, v in m.items() if k != CRC} if isinstance(m, Mapping) else m
+            for m in self._raw_meta()
+        ]
+
+    def _raw_meta(self) -> list:
         return list(self.attrs.get("episode_meta", []))[: self.n_episodes]
 
     def episode_bounds(self, i: int) -> tuple[int, int]:
@@ -213,15 +260,28 @@ class ReplayDataset:
         key = name if name.startswith("data/") else f"data/{name}"
         if key not in self._arrays:
             raise DatasetError(f"no such array; available: {sorted(self._arrays)}", array=key)
-        out = self._arrays[key][start:stop]
+        out = _read(self._arrays[key], key, start, stop)
         if key == POINT_CLOUD:
             out = out[..., :3]
         return np.ascontiguousarray(out, dtype=np.float32)
 
     def episode(self, i: int, keys: Sequence[str] | None = None) -> dict[str, np.ndarray]:
+        """Episode ``i``'s frames, checked against the writer's CRC-32 where it recorded one."""
         start, stop = self.episode_bounds(i)
         keys = keys or ("point_cloud", "state", "action", *self.extra_keys)
-        return {k: self.array(k, start, stop) for k in keys}
+        out = {k: self.array(k, start, stop) for k in keys}
+        raw = self._raw_meta()
+        meta = raw[i] if i < len(raw) else {}
+        recorded = meta.get(CRC, {}) if isinstance(meta, Mapping) else {}
+        for k, values in out.items():
+            key = k if k.startswith("data/") else f"data/{k}"
+            if key in recorded and _crc(values) != recorded[key]:
+                raise DatasetCorrupt(
+                    f"episode {i} (frames {start}-{stop}) differs from what was written (CRC-32 "
+                    f"mismatch); {REMEDY}, or train without episode {i}",
+                    key,
+                )
+        return out
 
     def load(
         self, episodes: Iterable[int], keys: Sequence[str] = ("point_cloud", "state", "action")
@@ -281,15 +341,11 @@ def validate(
         raise NotEnoughEpisodes(
             f"holds {ds.n_episodes} episodes, {min_episodes} needed", array=EPISODE_ENDS
         )
-    if check_values:
-        for name, arr in ds._arrays.items():
-            step = max(int(arr.chunks[0]), 1)
-            for start in range(0, ds.n_frames, step):
-                stop = min(start + step, ds.n_frames)
-                block = np.asarray(arr[start:stop])
-                if name == POINT_CLOUD:
-                    block = block[..., :3]
-                _check_finite(block, name, offset=start)
+    if check_values:  # one episode at a time: decodes, CRC-32 where recorded, finite
+        for i in range(ds.n_episodes):
+            start = ds.episode_bounds(i)[0]
+            for k, values in ds.episode(i).items():
+                _check_finite(values, f"data/{k}", offset=start)
     return ds
 
 
@@ -517,7 +573,7 @@ class DatasetWriter:
         # 1. frames, 2. episode_meta, 3. episode_ends (the commit)
         for name, values in arrays.items():
             self.root[name].append(values, axis=0)
-        meta = _jsonable(dict(meta))
+        meta = _jsonable({**meta, CRC: {name: _crc(v) for name, v in arrays.items()}})
         self.root.attrs["episode_meta"] = [*self._episode_meta, meta]
         self._episode_meta.append(meta)
         end = (int(self.episode_ends[-1]) if self.n_episodes else 0) + t
