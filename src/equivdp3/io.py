@@ -1,8 +1,10 @@
-"""Atomic writes: a crash never leaves a half-written file where a good one was."""
+"""Atomic writes: a crash never leaves a half-written file where a good one was, and a full
+disk (or a file-size limit) is ``OutOfSpace`` with the previous version intact."""
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import json
 import os
@@ -10,6 +12,27 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+SPACE_ERRNOS = (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
+
+
+class OutOfSpace(OSError):
+    """No room to write a file: the disk or quota is full, or a file-size limit was hit."""
+
+
+def _out_of_space(err: BaseException) -> bool:
+    if isinstance(err, OSError):
+        return err.errno in SPACE_ERRNOS
+    # writers in Rust (safetensors) report the OS error only in their message
+    return any(f"(os error {n})" in str(err) for n in SPACE_ERRNOS)
+
+
+def _space_error(path: Path, err: BaseException, kept: str) -> OutOfSpace:
+    return OutOfSpace(
+        errno.ENOSPC,
+        f"no space to write {path} ({err}); {kept}. Free space (or raise the file-size "
+        "limit) and run the same command again to resume",
+    )
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> None:
@@ -24,9 +47,12 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> None
         with open(tmp, "rb") as f:
             os.fsync(f.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as err:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if _out_of_space(err):
+            kept = "its previous version is intact" if path.exists() else "nothing was written"
+            raise _space_error(path, err, kept) from err
         raise
 
 
@@ -48,10 +74,17 @@ def append_jsonl(path: str | os.PathLike, obj: Any) -> None:
     """Append one JSON line with a single write + fsync, so a record is whole or absent."""
     line = (json.dumps(obj, sort_keys=True) + "\n").encode()
     _drop_torn_tail(path)
-    with open(path, "ab") as f:
-        f.write(line)
-        f.flush()
-        os.fsync(f.fileno())
+    with open(path, "ab", buffering=0) as f:  # one write(2) of the whole line
+        size = f.tell()
+        try:
+            if f.write(line) != len(line):
+                raise OSError(errno.ENOSPC, "short write")
+            os.fsync(f.fileno())
+        except OSError as err:
+            if not _out_of_space(err):
+                raise
+            f.truncate(size)
+            raise _space_error(Path(path), err, "the records before this one are intact") from err
 
 
 def _drop_torn_tail(path: str | os.PathLike) -> None:

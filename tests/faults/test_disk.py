@@ -1,0 +1,83 @@
+"""A full disk, played by a file-size limit (RLIMIT_FSIZE, SIGXFSZ ignored, as a full disk
+gives ENOSPC): writes end in ``OutOfSpace`` naming the file, the previous version stays
+intact, and the same command resumes once there is room."""
+
+from __future__ import annotations
+
+import os
+import resource
+import signal
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+from safetensors.torch import load_file
+from test_training import FIELDS, TINY, dataset, uninterrupted  # noqa: F401  (fixtures)
+
+from equivdp3.train import make_config, train
+
+
+def _limited(script: str, limit: int) -> subprocess.CompletedProcess:
+    def limit_files():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    return subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(script)],
+        env=env,
+        preexec_fn=limit_files,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+
+
+def test_atomic_writes_and_log_appends_keep_the_previous_version(tmp_path):
+    target, log = tmp_path / "result.json", tmp_path / "episodes.jsonl"
+    target.write_text('{"old": true}\n')
+    log.write_text('{"episode": 0}\n')
+    done = _limited(
+        f"""
+        from equivdp3.io import OutOfSpace, append_jsonl, atomic_write_text
+        for call in (lambda: atomic_write_text({str(target)!r}, "x" * 8000),
+                     lambda: append_jsonl({str(log)!r}, {{"pad": "y" * 8000}})):
+            try:
+                call()
+            except OutOfSpace as err:
+                print("OutOfSpace:", err)
+        """,
+        limit=4000,
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.count("OutOfSpace:") == 2 and "Free space" in done.stdout
+    assert str(target) in done.stdout and "previous version is intact" in done.stdout
+    assert target.read_text() == '{"old": true}\n'
+    assert log.read_text() == '{"episode": 0}\n'  # no torn record left behind
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_training_out_of_space_names_the_file_and_resumes_to_the_same_weights(
+    dataset,  # noqa: F811
+    uninterrupted,  # noqa: F811
+    tmp_path,
+):
+    out = tmp_path / "run"
+    done = _limited(
+        f"""
+        from equivdp3.train import make_config, train
+        cfg = make_config({str(dataset)!r}, {str(out)!r}, policy_overrides={TINY!r},
+                          **{FIELDS!r})
+        train(cfg, progress=False, resume=True)
+        """,
+        limit=200_000,  # room for the configs and logs, not for a checkpoint
+    )
+    assert done.returncode != 0
+    assert "OutOfSpace" in done.stderr and ".safetensors" in done.stderr, done.stderr[-2000:]
+    train(make_config(dataset, out, policy_overrides=TINY, **FIELDS), progress=False, resume=True)
+    resumed = load_file(str(out / "policy" / "model.safetensors"))
+    for k in resumed:
+        np.testing.assert_allclose(
+            resumed[k].numpy(), uninterrupted[k].numpy(), rtol=0, atol=1e-6, err_msg=k
+        )
