@@ -4,6 +4,7 @@ function. Heavy imports (torch, mujoco, diffusers, ray) happen inside commands, 
 
 from __future__ import annotations
 
+import os
 from enum import StrEnum
 from pathlib import Path  # noqa: F401  (used by commands' annotations)
 from typing import Annotated
@@ -21,6 +22,19 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
+
+
+def run() -> None:
+    """The console entry point. The package's named errors (bad input, damaged files, locks,
+    mismatches) print as one line on stderr with exit status 2; EQUIVDP3_TRACEBACK=1 shows
+    the traceback instead. Anything else is a bug and keeps its traceback."""
+    try:
+        app()
+    except Exception as err:
+        if not type(err).__module__.startswith("equivdp3.") or os.environ.get("EQUIVDP3_TRACEBACK"):
+            raise
+        typer.echo(f"error: {type(err).__name__}: {err}", err=True)
+        raise SystemExit(2) from None
 
 
 def _version(value: bool) -> None:
@@ -58,8 +72,10 @@ def encoders_cmd() -> None:
 
 @app.command("check-invariance")
 def check_invariance_cmd(
-    trials: Annotated[int, typer.Option(help="Random transforms per encoder and group.")] = 100,
-    points: Annotated[int, typer.Option(help="Points per cloud.")] = 1024,
+    trials: Annotated[
+        int, typer.Option(min=1, help="Random transforms per encoder and group.")
+    ] = 100,
+    points: Annotated[int, typer.Option(min=1, help="Points per cloud.")] = 1024,
     seed: Annotated[int, typer.Option(help="Seed for clouds, transforms and encoder weights.")] = 0,
     device: Annotated[str, typer.Option(help="torch device, e.g. cpu or cuda.")] = "cpu",
     format: Annotated[
@@ -218,21 +234,16 @@ def report_cmd(
     ] = False,
 ) -> None:
     """Rebuild tables, figures and the paper comparison from per-episode logs only."""
-    from equivdp3.analysis.exceptions import MixedSimulations
     from equivdp3.analysis.report import build_report
 
-    try:
-        path = build_report(
-            runs,
-            out,
-            strict=strict,
-            figures=figures,
-            match_tolerance=match_tolerance,
-            allow_mixed_sim=allow_mixed_sim,
-        )
-    except MixedSimulations as err:
-        typer.echo(f"error: {err}", err=True)
-        raise typer.Exit(code=2) from None
+    path = build_report(
+        runs,
+        out,
+        strict=strict,
+        figures=figures,
+        match_tolerance=match_tolerance,
+        allow_mixed_sim=allow_mixed_sim,
+    )
     typer.echo(str(path))
 
 
@@ -423,33 +434,28 @@ def generate_cmd(
     """MimicGen-style demonstrations: re-target annotated expert sources to new scenes,
     execute, keep the successes (resumable, identical for any --workers)."""
     from equivdp3.mimicgen.config import EpisodeConfig
-    from equivdp3.mimicgen.exceptions import MimicGenError
     from equivdp3.mimicgen.generate import run_command
 
-    try:
-        report = run_command(
-            sources=sources,
-            out=out,
-            task=task,
-            n=n,
-            recipe=recipe,
-            make_sources=make_sources,
-            source_seed=source_seed,
-            condition=condition,
-            seed=seed,
-            workers=workers,
-            resume=resume,
-            max_attempts=max_attempts,
-            episode=EpisodeConfig(noise=noise),
-            progress=progress,
-        )
-    except MimicGenError as err:  # bad input or settings: the message says what to do
-        typer.echo(f"error: {err}", err=True)
-        raise typer.Exit(code=2) from None
+    report = run_command(
+        sources=sources,
+        out=out,
+        task=task,
+        n=n,
+        recipe=recipe,
+        make_sources=make_sources,
+        source_seed=source_seed,
+        condition=condition,
+        seed=seed,
+        workers=workers,
+        resume=resume,
+        max_attempts=max_attempts,
+        episode=EpisodeConfig(noise=noise),
+        progress=progress,
+    )
     typer.echo(report.summary())
     if not report.complete:
         raise typer.Exit(code=1)
 
 
 if __name__ == "__main__":  # pragma: no cover
-    app()
+    run()
