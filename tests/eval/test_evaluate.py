@@ -57,11 +57,11 @@ def test_kill_resume_matches_uninterrupted_and_foreign_logs_are_refused(policies
     assert ref_info["video_paths"] == [str(video)] and video.stat().st_size > 1000
     assert all(len(r["chunk_latency_ms"]) == MAX_STEPS // 8 for r in ref)
 
-    # a real evaluation process killed once some records exist
+    # a real two-worker evaluation process killed once some records exist
     out = tmp_path / "killed"
     cmd = [sys.executable, "-m", "equivdp3.cli", "eval", "--policy", str(policy)]
     cmd += ["--task", "pick_place", "--episodes", str(EPISODES), "--seed", "5"]
-    cmd += ["--out", str(out), "--max-steps", str(MAX_STEPS), "--no-progress"]
+    cmd += ["--out", str(out), "--max-steps", str(MAX_STEPS), "--no-progress", "--workers", "2"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     log = out / "episodes.jsonl"
     deadline = time.monotonic() + 120
@@ -70,9 +70,11 @@ def test_kill_resume_matches_uninterrupted_and_foreign_logs_are_refused(policies
             break
         time.sleep(0.05)
     assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
-    os.kill(proc.pid, signal.SIGKILL)
+    os.kill(proc.pid, signal.SIGKILL)  # the parent only: its two workers are orphaned
     proc.wait()
     partial = read_jsonl(log)
+    time.sleep(3.0)
+    assert read_jsonl(log) == partial  # no orphaned worker writes on
     assert 1 <= len(partial) < EPISODES
     assert not (out / "eval_info.json").exists()
     assert not is_complete(_cfg(policy, out))
