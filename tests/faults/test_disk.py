@@ -13,7 +13,7 @@ import textwrap
 
 import numpy as np
 from safetensors.torch import load_file
-from test_training import FIELDS, TINY, dataset, uninterrupted  # noqa: F401  (fixtures)
+from training_setup import FIELDS, TINY
 
 from equivdp3.train import make_config, train
 
@@ -59,9 +59,7 @@ def test_atomic_writes_and_log_appends_keep_the_previous_version(tmp_path):
 
 
 def test_training_out_of_space_names_the_file_and_resumes_to_the_same_weights(
-    dataset,  # noqa: F811
-    uninterrupted,  # noqa: F811
-    tmp_path,
+    dataset, uninterrupted, tmp_path
 ):
     out = tmp_path / "run"
     done = _limited(

@@ -15,37 +15,12 @@ import time
 import numpy as np
 import pytest
 from safetensors.torch import load_file
-from synthetic import make_shapes_dataset
+from training_setup import FIELDS, TINY
 
 from equivdp3.io import exclusive_lock
 from equivdp3.policy import DP3Planner
 from equivdp3.policy.exceptions import CheckpointMismatch
 from equivdp3.train import CheckpointCorrupt, RunLocked, make_config, train
-
-TINY = {"down_dims": (16, 32, 64), "step_embed_dim": 16}
-FIELDS = dict(
-    encoder="pointnet",
-    preset="cpu",
-    epochs=6,
-    batch_size=8,
-    warmup_steps=2,
-    n_demo=6,
-    checkpoint_every=1,
-    deterministic=True,
-    num_threads=1,
-)
-
-
-@pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    return make_shapes_dataset(tmp_path_factory.mktemp("d") / "shapes.zarr", n_episodes=10)
-
-
-@pytest.fixture(scope="module")
-def uninterrupted(dataset, tmp_path_factory):
-    out = tmp_path_factory.mktemp("full") / "run"
-    train(make_config(dataset, out, policy_overrides=TINY, **FIELDS), progress=False)
-    return load_file(str(out / "policy" / "model.safetensors"))
 
 
 def _start_training(dataset, out):

@@ -9,6 +9,9 @@ import numpy as np
 
 from equivdp3.data import DatasetWriter
 
+# planner overrides small enough for tests that train for real (tests/train, tests/faults)
+TINY_PLANNER = {"down_dims": (16, 32, 64), "step_embed_dim": 16}
+
 ATTRS = {
     "task": "synthetic_shapes",
     "condition": "id",

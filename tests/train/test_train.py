@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 import zarr
 from safetensors.torch import load_file
-from synthetic import make_shapes_dataset
+from synthetic import TINY_PLANNER, make_shapes_dataset
 
 from equivdp3.data import DatasetError, NotEnoughEpisodes
 from equivdp3.io import read_jsonl
 from equivdp3.policy import DP3Planner
 from equivdp3.train import ResumeMismatch, RunExists, make_config, train
 
-TINY = {"down_dims": (16, 32, 64), "step_embed_dim": 16}
+TINY = TINY_PLANNER
 
 
 @pytest.fixture(scope="module")
