@@ -13,7 +13,8 @@ from synthetic import TINY_PLANNER, make_shapes_dataset
 from equivdp3.data import DatasetError, NotEnoughEpisodes
 from equivdp3.io import read_jsonl
 from equivdp3.policy import DP3Planner
-from equivdp3.train import ResumeMismatch, RunExists, make_config, train
+from equivdp3.spec import COMMAND_DIM, Command
+from equivdp3.train import ResumeMismatch, RunExists, TrainConfigError, make_config, train
 
 TINY = TINY_PLANNER
 
@@ -108,6 +109,17 @@ def test_bad_datasets_fail_before_training(dataset, tmp_path):
     with pytest.raises(DatasetError, match="data/action: missing"):
         train(config(bad, tmp_path / "c"), progress=False)
     assert not (tmp_path / "b").exists() and not (tmp_path / "c").exists()
+
+
+def test_the_stand_deadband_is_saved_with_the_planner_on_command_datasets(dataset, tmp_path):
+    with pytest.raises(TrainConfigError, match="23-d command"):
+        train(config(dataset, tmp_path / "a", stand_deadband=True), progress=False)
+    assert not (tmp_path / "a").exists()
+    commands = make_shapes_dataset(tmp_path / "c.zarr", n_episodes=8, action_dim=COMMAND_DIM)
+    run = tmp_path / "b"
+    train(config(commands, run, epochs=1, stand_deadband=True), progress=False)
+    band = DP3Planner.from_pretrained(run / "policy").config.action_deadband
+    assert band == Command.deadband() and band[Command.BASE_VEL] == Command.STAND_DEADBAND
 
 
 def test_snapshots_are_the_ema_policy_at_their_steps(dataset, tmp_path):

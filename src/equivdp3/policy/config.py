@@ -52,17 +52,16 @@ class PlannerConfig:
     # clamped to +-state_clip. DP3 has neither (see docs/learning.md: they decide success)
     state_min_span: float = 0.02
     state_clip: float | None = 2.0
-    # one threshold per action entry (0: none), () for none, None for the default training
-    # fills in (on a 23-d command dataset spec.Command.deadband()): at a step where every
-    # entry with a threshold is predicted inside it, those entries come out as exactly zero
-    # (the base stands instead of stepping in place)
-    action_deadband: tuple[float, ...] | None = None
+    # opt-in, off by default: one threshold per action entry (0: none); at a step where
+    # every entry with a threshold is predicted inside it, those entries come out as exactly
+    # zero (e.g. the base velocity: stand instead of stepping in place). Measured on Task 1
+    # it did not help (docs/learning.md, "Tried and not adopted")
+    action_deadband: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         self.down_dims = tuple(int(d) for d in self.down_dims)
         self.state_mlp_dims = tuple(int(d) for d in self.state_mlp_dims)
-        if self.action_deadband is not None:
-            self.action_deadband = tuple(float(v) for v in self.action_deadband)
+        self.action_deadband = tuple(float(v) for v in self.action_deadband)
         self.encoder_kwargs = dict(self.encoder_kwargs)
         positive = (
             "state_dim action_dim num_points n_obs_steps horizon n_action_steps kernel_size "
@@ -131,8 +130,7 @@ class PlannerConfig:
         out = dataclasses.asdict(self)
         out["down_dims"] = list(self.down_dims)
         out["state_mlp_dims"] = list(self.state_mlp_dims)
-        if self.action_deadband is not None:
-            out["action_deadband"] = list(self.action_deadband)
+        out["action_deadband"] = list(self.action_deadband)
         return out
 
     @classmethod

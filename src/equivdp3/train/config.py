@@ -45,6 +45,10 @@ class TrainConfig:
     device: str = "auto"
     deterministic: bool = False  # torch.use_deterministic_algorithms during the run
     num_threads: int | None = None  # torch CPU threads during the run (None: unchanged)
+    # opt-in: save the planner with spec.Command.deadband(), so a predicted base velocity
+    # wholly inside it comes out as zero (a 23-d command dataset only; docs/learning.md,
+    # "Tried and not adopted": on Task 1 it did not help)
+    stand_deadband: bool = False
     policy: PlannerConfig = field(default_factory=PlannerConfig)
 
     def __post_init__(self) -> None:

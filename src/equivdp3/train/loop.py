@@ -39,7 +39,7 @@ from equivdp3.spec import COMMAND_DIM, Command
 from equivdp3.stamp import stamp
 from equivdp3.train.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from equivdp3.train.config import TrainConfig
-from equivdp3.train.exceptions import ResumeMismatch, RunExists, RunLocked
+from equivdp3.train.exceptions import ResumeMismatch, RunExists, RunLocked, TrainConfigError
 from equivdp3.train.plot import plot_losses
 from equivdp3.train.windows import WindowDataset
 
@@ -194,15 +194,16 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
     device = resolve_device(cfg.device)
     ds = validate(cfg.dataset, check_values=False)
     split = make_split(ds.n_episodes, cfg.n_demo, cfg.val_fraction, cfg.split_seed)
-    deadband = cfg.policy.action_deadband
-    if deadband is None:
-        deadband = Command.deadband() if ds.action_dim == COMMAND_DIM else ()
     policy_cfg = cfg.policy.replace(
-        state_dim=ds.state_dim,
-        action_dim=ds.action_dim,
-        num_points=ds.num_points,
-        action_deadband=deadband,
+        state_dim=ds.state_dim, action_dim=ds.action_dim, num_points=ds.num_points
     )
+    if cfg.stand_deadband:
+        if ds.action_dim != COMMAND_DIM:
+            raise TrainConfigError(
+                f"stand_deadband needs the {COMMAND_DIM}-d command; {cfg.dataset} holds "
+                f"{ds.action_dim}-d actions"
+            )
+        policy_cfg = policy_cfg.replace(action_deadband=Command.deadband())
     train_cfg = TrainConfig.from_dict({**cfg.to_dict(), "policy": policy_cfg.to_dict()})
 
     torch.manual_seed(cfg.seed)
