@@ -102,6 +102,8 @@ def test_bad_datasets_fail_before_training(dataset, tmp_path):
     for name in ("data/point_cloud", "data/state", "data/action", "meta/episode_ends"):
         copy.create_array(name, data=root[name][:])
     copy.attrs.update(root.attrs.asdict())
+    # as a store without the writer's CRC record (DP3's) would: the NaN itself is the error
+    copy.attrs["episode_meta"] = [{} for _ in copy.attrs["episode_meta"]]
     copy["data/state"][5, 2] = np.nan
     with pytest.raises(DatasetError, match="data/state.*NaN"):
         train(config(bad, tmp_path / "b", n_demo=None, val_fraction=0.0), progress=False)
