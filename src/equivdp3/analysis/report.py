@@ -822,7 +822,6 @@ def _section_invariance(res: Results) -> list[str]:
         "paper's value in brackets where it has the row.",
         "",
         markdown_table(["encoder", "rotation", "translation", "scale"], rows),
-        "",
     ]
 
 
