@@ -123,9 +123,10 @@ class Command:
     BASE_VEL = slice(16, 19)  # vx, vy (m/s, body frame), wz (rad/s)
     BASE_HEIGHT = slice(19, 20)  # metres; accepted and recorded
     TORSO_RPY = slice(20, 23)  # waist roll, pitch, yaw (rad)
-    # a learned planner's base velocity within these bounds of zero means "stand": the
-    # locomotion policy steps in place on anything above 0.01, while the experts command
-    # exactly zero to stand and at least about twice these to move (docs/learning.md)
+    # the opt-in stand deadband (TrainConfig.stand_deadband): a learned planner's base
+    # velocity wholly inside these bounds comes out as zero. The locomotion policy steps in
+    # place on anything above 0.01; the experts command exactly zero to stand and never
+    # move with a velocity wholly inside them (docs/learning.md, "Tried and not adopted")
     STAND_DEADBAND = (0.03, 0.03, 0.06)  # m/s, m/s, rad/s
 
     @classmethod

@@ -9,18 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from synthetic import ATTRS
 
 from equivdp3.data import DatasetWriter, ReplayDataset, validate
 from equivdp3.data.exceptions import DatasetCorrupt
-
-ATTRS = {
-    "task": "pick_place",
-    "condition": "id",
-    "generator": "test",
-    "seeds": {"base": 0},
-    "units": {"length": "m"},
-    "frames": {"point_cloud": "pelvis"},
-}
 
 
 @pytest.fixture(scope="module")

@@ -461,32 +461,23 @@ def _collect_invariance(root: Path, warnings: list[str], strict: bool) -> list[I
     if not path.is_file():
         return []
     try:
-        try:
-            return [
-                InvarianceRow(
-                    r["label"],
-                    r["encoder"],
-                    bool(r["config"].get("layernorm", True)),
-                    int(r["trials"]),
-                    int(r["num_points"]),
-                    float(r["rotation"]),
-                    float(r["translation"]),
-                    float(r["scale"]),
-                )
-                for r in json.loads(path.read_text())["results"]
-            ]
-        except (
-            OSError,
-            json.JSONDecodeError,
-            KeyError,
-            TypeError,
-            ValueError,
-            AttributeError,
-        ) as err:
-            raise MalformedRun(f"not a check-invariance result ({err!r})", path) from None
-    except MalformedRun as err:
+        return [
+            InvarianceRow(
+                r["label"],
+                r["encoder"],
+                bool(r["config"].get("layernorm", True)),
+                int(r["trials"]),
+                int(r["num_points"]),
+                float(r["rotation"]),
+                float(r["translation"]),
+                float(r["scale"]),
+            )
+            for r in json.loads(path.read_text())["results"]
+        ]
+    except (OSError, json.JSONDecodeError, KeyError, TypeError, ValueError, AttributeError) as e:
+        err = MalformedRun(f"not a check-invariance result ({e!r})", path)
         if strict:
-            raise
+            raise err from None
         warnings.append(f"skipped {INVARIANCE}: {err}")
         return []
 

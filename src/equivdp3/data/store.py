@@ -242,11 +242,8 @@ class ReplayDataset:
         """The writer's per-episode dicts, without its integrity record."""
         return [
             {k: v for k, v in m.items() if k != CRC} if isinstance(m, Mapping) else m
-            for m in self._raw_meta()
+            for m in list(self.attrs.get("episode_meta", []))[: self.n_episodes]
         ]
-
-    def _raw_meta(self) -> list:
-        return list(self.attrs.get("episode_meta", []))[: self.n_episodes]
 
     def episode_bounds(self, i: int) -> tuple[int, int]:
         if not 0 <= i < self.n_episodes:
@@ -270,8 +267,8 @@ class ReplayDataset:
         start, stop = self.episode_bounds(i)
         keys = keys or ("point_cloud", "state", "action", *self.extra_keys)
         out = {k: self.array(k, start, stop) for k in keys}
-        raw = self._raw_meta()
-        meta = raw[i] if i < len(raw) else {}
+        metas = self.attrs.get("episode_meta", [])
+        meta = metas[i] if i < len(metas) else {}
         recorded = meta.get(CRC, {}) if isinstance(meta, Mapping) else {}
         for k, values in out.items():
             key = k if k.startswith("data/") else f"data/{k}"
