@@ -26,6 +26,7 @@ def _priv(world_T_box, world_T_pelvis=None):
         "step": 0,
         "world_T_pelvis": planar_T(0.0, 0.18, 0.0) if world_T_pelvis is None else world_T_pelvis,
         "world_T_box_upright": world_T_box,
+        "world_T_box_stance": planar_T(*world_T_box[:2, 3], 0.0),  # the shelf faces +x
         "world_T_bin": planar_T(-0.25, -1.63, np.pi),
         "box_size": np.array([0.2, 0.25, 0.2]),
     }
@@ -41,6 +42,20 @@ def test_navigation_goals_retarget_with_their_frame():
     T = planar_T(0.1, -0.3, 0.4)
     moved = expert.goal_pose(approach, _priv(T @ box))
     np.testing.assert_allclose(moved, planar(T @ box @ planar_T(-0.45, 0, 0)), atol=1e-12)
+
+
+def test_the_grasp_stance_faces_the_shelf_whatever_the_box_yaw():
+    """Only the wrists turn with the box: a stance that turned with it made every approach
+    a different sidestep-and-turn (docs/learning.md, "A squared grasp stance")."""
+    for yaw in (-0.25, 0.0, 0.2):
+        box = planar_T(0.58, 0.18, yaw)
+        priv = _priv(box)
+        expert = LocoManipExpert(_FakeEnv(priv))
+        plan = {seg.name: seg for seg in expert.plan(priv)}
+        for name, behind in (("approach", 0.45), ("engage", 0.30)):
+            goal = expert.goal_pose(plan[name], priv)
+            np.testing.assert_allclose(goal, [0.58 - behind, 0.18, 0.0], atol=1e-12)
+        assert {plan[name].frame for name in ("pregrasp", "squeeze", "lift")} == {"box_upright"}
 
 
 def test_carry_stance_puts_the_held_box_on_its_goal():

@@ -44,10 +44,11 @@ def test_stance_goals_in_the_source_scene_are_the_source_stances(source, env):
     priv = env.privileged()
     walker = StanceWalker(env)
     span = source.span("walk_to_box")
-    world_T_box_src = source.frame_pose("box_upright", span.start)
+    frame = span.spec.frame  # box_stance: the box's position, the shelf's heading
+    world_T_box_src = source.frame_pose(frame, span.start)
     for name, _start, stop in span.segments:
-        nav = walker.retargeted(name, "box_upright", source, world_T_box_src, stop)
-        goal = planar(priv["world_T_box_upright"] @ nav.frame_T_goal)
+        nav = walker.retargeted(name, frame, source, world_T_box_src, stop)
+        goal = planar(priv[f"world_T_{frame}"] @ nav.frame_T_goal)
         np.testing.assert_allclose(goal, planar(source.world_T_pelvis[stop - 1]), atol=1e-5)
     carry = source.span("carry")
     name, _start, stop = carry.segments[0]

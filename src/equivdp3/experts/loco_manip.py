@@ -5,8 +5,8 @@ Built, like the Task 2 expert, from object-centric segments that MimicGen can re
 plus navigation segments:
 
     approach  ready     pelvis       wrists to a walking pose beside the body
-              approach  box_upright  pelvis stance 0.45 m behind the box, facing it
-              engage    box_upright  pelvis stance 0.30 m behind the box (hands straddle it)
+              approach  box_stance   pelvis stance 0.45 m behind the box, facing the shelf
+              engage    box_stance   pelvis stance 0.30 m behind the box (hands straddle it)
     grasp     pregrasp  box_upright  palms 4 cm outside the squeezed faces
               squeeze   box_upright  palms 3 cm inside the faces (about 25 N per palm)
               lift      box_upright  the squeeze targets raised by 8 cm
@@ -18,7 +18,12 @@ plus navigation segments:
               release   box_upright  palms 8 cm outside the faces and 6 cm back: it drops in
 
 A navigation segment's goal is a planar pose in an object frame, so re-targeting it to a
-transformed pre-grasp stance is the same composition as for wrist targets. Navigation is
+transformed pre-grasp stance is the same composition as for wrist targets. The grasp stance
+is set in ``box_stance`` (the box's position, the shelf's heading): the robot walks straight
+to the shelf and faces it squarely whatever the box's yaw, and only the wrists, in
+``box_upright``, turn with the box. A stance that turned with the box made every approach a
+different sidestep-and-turn, which a planner trained on 10 demonstrations did not learn
+(docs/learning.md, "A squared grasp stance"). Navigation is
 closed-loop on the privileged pelvis pose (the policy under-shoots turns by about 10 % and
 forward speed by about 20 %, docs/reference.md, "Carrying while walking"): far from the goal it
 turns to the bearing (holding the spot where the turn began: turning in place, the gait
@@ -154,14 +159,14 @@ class LocoManipExpert(SegmentExpert):
             Navigate(
                 "approach",
                 "approach",
-                "box_upright",
+                "box_stance",
                 tf.planar_T(-c.stance_far, 0, 0),
                 max_steps=400,
             ),
             Navigate(
                 "engage",
                 "approach",
-                "box_upright",
+                "box_stance",
                 tf.planar_T(-c.stance_grasp, 0, 0),
                 max_speed=0.25,
                 max_steps=300,

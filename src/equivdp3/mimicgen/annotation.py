@@ -70,7 +70,7 @@ PICK_PLACE_SUBTASKS: tuple[SubtaskSpec, ...] = (
 # split at segment level into arm and navigation subtasks (experts/loco_manip.py).
 LOCO_MANIP_SUBTASKS: tuple[SubtaskSpec, ...] = (
     SubtaskSpec("ready", "pelvis", "arm", ("ready",)),
-    SubtaskSpec("walk_to_box", "box_upright", "navigate", ("approach", "engage")),
+    SubtaskSpec("walk_to_box", "box_stance", "navigate", ("approach", "engage")),
     SubtaskSpec("grasp", "box_upright", "arm", ("pregrasp", "squeeze", "lift")),
     SubtaskSpec("back_off", "pelvis", "navigate", ("back_off",)),
     SubtaskSpec("carry", "bin", "navigate", ("carry",)),
