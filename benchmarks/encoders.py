@@ -1,7 +1,7 @@
 """Forward latency of every encoder on this machine: median and p95 over repeated calls.
 
     .venv/bin/python benchmarks/encoders.py [--points 1024] [--batches 1 2 64] [--repeats 30]
-        [--train-batch 32] [--train-repeats 3] [--threads 1] [--clock wall|cpu]
+        [--train-batch 32] [--train-repeats 3] [--threads 1] [--clock wall|cpu] [--json out.json]
 
 Float32, inference mode, structured clouds, weights from seed 0. Ratios are to PointNet at
 the same batch size, measured in the same run (the machine is shared, so absolute numbers
@@ -75,6 +75,7 @@ def main() -> None:
     parser.add_argument(
         "--train-encoders", nargs="+", default=["equivdp3"], help="timed against pointnet"
     )
+    parser.add_argument("--json", default=None, help="also write the numbers here (atomic)")
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -113,10 +114,10 @@ def main() -> None:
             row += f" {med:.2f} | {hi:.2f} | {med / stats['pointnet', b][0]:.2f}x |"
         print(row)
 
+    train = {}
     if args.train_batch:
         b = args.train_batch
         train_names = ["pointnet"] + [n for n in args.train_encoders if n != "pointnet"]
-        train = {}
         for name in train_names:
             encoder = seeded_encoder(name, 0)
             ts = time_train_step(encoder, clouds[:b], args.train_repeats, clock=clock)
@@ -131,6 +132,19 @@ def main() -> None:
         for name in train_names:
             med, hi = train[name]
             print(f"| {name} | {med:.0f} | {hi:.0f} | {med / train['pointnet'][0]:.2f}x |")
+    if args.json:
+        from equivdp3.io import atomic_write_json
+        from equivdp3.stamp import benchmark_record
+
+        results = {
+            "points": args.points,
+            "clock": args.clock,
+            "parameters": params,
+            "forward_ms": {f"{n}/B{b}": {"median": m, "p95": p} for (n, b), (m, p) in stats.items()},
+            "train_step_ms": {n: {"median": m, "max": x} for n, (m, x) in train.items()},
+        }
+        threads = torch.get_num_threads()
+        atomic_write_json(args.json, benchmark_record(results, threads=threads))
 
 
 if __name__ == "__main__":

@@ -60,8 +60,9 @@ def main() -> None:
     print(json.dumps(result, indent=2))
     if args.json is not None:
         from equivdp3.io import atomic_write_json
+        from equivdp3.stamp import benchmark_record
 
-        atomic_write_json(args.json, result)
+        atomic_write_json(args.json, benchmark_record(result, workers=args.workers))
 
 
 if __name__ == "__main__":

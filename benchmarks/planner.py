@@ -260,8 +260,11 @@ def main() -> None:
         f"{DP3_CPU_TRAIN_SPS} samples/s (batch 32)"
     )
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump(rows, f, indent=2)
+        from equivdp3.io import atomic_write_json
+        from equivdp3.stamp import benchmark_record
+
+        threads = torch.get_num_threads()
+        atomic_write_json(args.json, benchmark_record(rows, device=args.device, threads=threads))
 
 
 if __name__ == "__main__":

@@ -112,8 +112,10 @@ def main() -> None:
         )
         if args.json:
             from equivdp3.io import atomic_write_json
+            from equivdp3.stamp import benchmark_record
 
-            atomic_write_json(args.json, {"task": args.task, "machine": describe(), "rows": rows})
+            record = benchmark_record({"task": args.task, "rows": rows}, threads=1)
+            atomic_write_json(args.json, record)
 
 
 if __name__ == "__main__":

@@ -186,10 +186,11 @@ def main() -> None:
     )
     if args.json:
         from equivdp3.io import atomic_write_json
+        from equivdp3.stamp import benchmark_record
 
         atomic_write_json(
             args.json,
-            {
+            benchmark_record({
                 "task": args.task,
                 "camera_grid": grid,
                 "lengths": lengths,
@@ -198,8 +199,8 @@ def main() -> None:
                 "real_time_factor": rtf,
                 "per_call_ms": {k: v for k, v in calls.items() if k != "state"},
                 "per_call_state": calls["state"],
-            },
-        )
+            }, threads=1),
+        )  # fmt: skip
     env.close()
 
 

@@ -46,3 +46,11 @@ def test_an_episode_log_of_another_simulation_is_not_resumed(tmp_path):
     (tmp_path / "log_spec.json").write_text(json.dumps({"max_steps": None, "sim": "sha256:0"}))
     with pytest.raises(RecordMismatch, match="simulation version"):
         EpisodeLog(log, LogIdentity("pick_place", "id", "p", 0)).load()
+
+
+def test_a_benchmark_record_carries_its_command_and_stamp(monkeypatch):
+    monkeypatch.setattr("sys.argv", ["benchmarks/sim.py", "--task", "loco_manip"])
+    record = stamp_mod.benchmark_record({"rtf": 12.4}, threads=1)
+    assert record["command"] == "python benchmarks/sim.py --task loco_manip"
+    assert record["results"] == {"rtf": 12.4} and record["stamp"]["threads"] == 1
+    assert record["stamp"]["sim"] == stamp_mod.sim_hash()

@@ -12,7 +12,10 @@ on.
 from __future__ import annotations
 
 import hashlib
+import os
+import shlex
 import subprocess
+import sys
 from functools import cache
 from importlib import metadata
 from pathlib import Path
@@ -94,4 +97,15 @@ def stamp(**run: Any) -> dict[str, Any]:
         "machine": {"cpu": info["model"], "flags": info["flags"], "cpus": info["cpus"]},
         "packages": packages(),
         **{k: v for k, v in run.items() if v is not None},
+    }
+
+
+def benchmark_record(results: Any, **run: Any) -> dict[str, Any]:
+    """A benchmark's machine-readable output: the command that ran, its stamp, its numbers
+    (``benchmarks/*.py --json``; the README's speed figures are read from these files)."""
+    script = os.path.relpath(sys.argv[0]) if sys.argv and sys.argv[0] else "?"
+    return {
+        "command": shlex.join(["python", script, *sys.argv[1:]]),
+        "stamp": stamp(**run),
+        "results": results,
     }

@@ -71,7 +71,7 @@ PICK_PLACE_SUBTASKS: tuple[SubtaskSpec, ...] = (
 LOCO_MANIP_SUBTASKS: tuple[SubtaskSpec, ...] = (
     SubtaskSpec("ready", "pelvis", "arm", ("ready",)),
     SubtaskSpec("walk_to_box", "box_stance", "navigate", ("approach", "engage")),
-    SubtaskSpec("grasp", "box_upright", "arm", ("pregrasp", "squeeze", "lift")),
+    SubtaskSpec("grasp", "box_stance", "arm", ("pregrasp", "squeeze", "lift")),
     SubtaskSpec("back_off", "pelvis", "navigate", ("back_off",)),
     SubtaskSpec("carry", "bin", "navigate", ("carry",)),
     SubtaskSpec("place", "bin", "arm", ("lower", "release")),

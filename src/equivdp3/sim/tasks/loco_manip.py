@@ -168,9 +168,9 @@ class LocoManipEnv(BoxInBinEnv):
         box = self._box_bin_privileged(pelvis_yaw)
         return {
             **box,
-            # the grasp stance's frame: the box's position with the shelf's heading (the
+            # the approach and grasp frame: the box's position with the shelf's heading (the
             # robot's start heading), so the robot faces the shelf squarely whatever the box's
-            # yaw and only the wrists follow it (docs/learning.md, "A squared grasp stance")
+            # yaw (docs/learning.md, "A squared grasp stance")
             "world_T_box_stance": tf.make_T(
                 box["world_T_box"][:3, 3], tf.rot_z(self.task_config.robot_yaw)
             ),
