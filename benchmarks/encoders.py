@@ -140,7 +140,9 @@ def main() -> None:
             "points": args.points,
             "clock": args.clock,
             "parameters": params,
-            "forward_ms": {f"{n}/B{b}": {"median": m, "p95": p} for (n, b), (m, p) in stats.items()},
+            "forward_ms": {
+                f"{n}/B{b}": {"median": m, "p95": p} for (n, b), (m, p) in stats.items()
+            },
             "train_step_ms": {n: {"median": m, "max": x} for n, (m, x) in train.items()},
         }
         threads = torch.get_num_threads()

@@ -106,6 +106,14 @@ SIGHTED_ENCODERS = ("equivdp3", "pointnet", "pointnet_aug", "dgcnn", "pct")
 # architecture fed a zeroed cloud), ``proprio`` has no cloud latent at all (width 0)
 CLOUDLESS_ENCODERS = ("blind", "proprio")
 ENCODERS = (*SIGHTED_ENCODERS, *CLOUDLESS_ENCODERS)
+# the paper's encoder sizes (Sec. IV), shared by the encoder table and the report
+PAPER_ENCODER_PARAMETERS = {
+    "equivdp3": 127_000,
+    "pointnet": 76_000,
+    "pointnet_aug": 76_000,
+    "dgcnn": 117_000,
+    "pct": 282_000,
+}
 
 
 class Command:

@@ -21,12 +21,11 @@ from equivdp3.analysis.labels import (
     BLIND,
     HIGH_DATA,
     LOW_DATA,
-    SIGHTED,
     is_sighted,
     order_encoders,
 )
 from equivdp3.analysis.stats import fisher_p, mean, sample_sd
-from equivdp3.spec import PAPER_TASKS
+from equivdp3.spec import PAPER_TASKS, SIGHTED_ENCODERS
 
 AGGREGATE_CONDITIONS: tuple[str, ...] = ("id", "ood")
 
@@ -144,7 +143,7 @@ def blind_gaps(cells: Cells) -> list[BlindGap]:
     for key, blind in cells.items():
         if key.encoder != BLIND:
             continue
-        for enc in order_encoders(set(SIGHTED) | {k.encoder for k in cells}):
+        for enc in order_encoders(set(SIGHTED_ENCODERS) | {k.encoder for k in cells}):
             if not is_sighted(enc):
                 continue
             seen = cells.get(CellKey(key.task, enc, key.n_demo, key.condition))

@@ -9,7 +9,6 @@ from equivdp3.spec import (
     CLOUDLESS_ENCODERS,
     CONDITIONS,
     ENCODERS,
-    SIGHTED_ENCODERS,
     TASK_SPECS,
     TASKS,
 )
@@ -19,7 +18,6 @@ TASK_TITLES: dict[str, str] = {name: t.title for name, t in TASK_SPECS.items()}
 
 CONDITION_LABELS: dict[str, str] = {"id": "ID", "ood": "OOD", "camera": "Camera"}
 
-SIGHTED = SIGHTED_ENCODERS
 BLIND = "blind"
 EXPERT = "expert"
 

@@ -142,15 +142,6 @@ LATENCY_MS: dict[str, float] = {
 }
 LATENCY_OVERHEAD_MS = 0.8
 
-# Same section: encoder parameter counts (thousands).
-ENCODER_PARAMETERS_K: dict[str, int] = {
-    "equivdp3": 127,
-    "pointnet": 76,
-    "pointnet_aug": 76,
-    "dgcnn": 117,
-    "pct": 282,
-}
-
 # Same section: Task 1, n = 100, ID (97-100% success), mean episode length 891-963 steps,
 # EquivDP3 953. The paper did not log episode length conditioned on success.
 MATCHED_LENGTH_RANGE_TASK1_N100_ID: tuple[int, int] = (891, 963)

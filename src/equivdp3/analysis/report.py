@@ -49,6 +49,7 @@ from equivdp3.analysis.tables import (
 )
 from equivdp3.io import atomic_write_json, atomic_write_text
 from equivdp3.records import END_STAGES
+from equivdp3.spec import PAPER_ENCODER_PARAMETERS
 
 
 def _cell_name(k: CellKey) -> str:
@@ -461,7 +462,7 @@ def _section_comparison(res: Results) -> list[str]:
             encoder_label(e),
             fmt(v),
             fmt(res.latency[e].median_ms) if e in res.latency else "-",
-            str(paper.ENCODER_PARAMETERS_K[e]) + "k",
+            f"{PAPER_ENCODER_PARAMETERS[e] // 1000}k",
             ", ".join(f"{p / 1000:.0f}k" for p in res.parameters.get(e, [])) or "-",
         ]
         for e, v in paper.LATENCY_MS.items()

@@ -19,6 +19,7 @@ from equivdp3.encoders.pointnet import random_rotations
 from equivdp3.encoders.registry import available, make
 from equivdp3.encoders.synthetic import random_scales, random_translations, structured_clouds
 from equivdp3.io import atomic_write_json
+from equivdp3.spec import PAPER_ENCODER_PARAMETERS
 from equivdp3.stamp import stamp
 
 GROUPS = ("rotation", "translation", "scale")
@@ -40,12 +41,8 @@ ALL_ROWS: tuple[tuple[str, str, dict], ...] = (
 )
 
 PAPER_PARAMETERS = {
-    "equivdp3": 127_000,
-    "pointnet": 76_000,
-    "pointnet_aug": 76_000,
-    "dgcnn": 117_000,
-    "pct": 282_000,
-    "blind": 127_000,  # the paper's blind control keeps EquivDP3's encoder
+    **PAPER_ENCODER_PARAMETERS,
+    "blind": PAPER_ENCODER_PARAMETERS["equivdp3"],  # the paper's blind keeps EquivDP3's encoder
     "proprio": 0,
 }
 
