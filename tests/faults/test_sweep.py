@@ -11,8 +11,10 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
+from points import fault_seeds
 
 pytest.importorskip("mujoco")
 
@@ -53,7 +55,9 @@ def _lines(log: Path) -> list[str]:
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="parent-death signal is Linux")
-def test_a_killed_sweep_leaves_no_worker_and_resumes_exactly(tmp_path):
+@pytest.mark.parametrize("seed", fault_seeds([0]))
+def test_a_killed_sweep_leaves_no_worker_and_resumes_exactly(tmp_path, seed):
+    kill_after = int(np.random.default_rng(seed).integers(1, EPISODES // 2))  # episodes logged
     grid = tmp_path / "grid.yaml"
     grid.write_text(
         yaml.safe_dump(
@@ -78,7 +82,7 @@ def test_a_killed_sweep_leaves_no_worker_and_resumes_exactly(tmp_path):
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     sweep = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
-        _wait_for(lambda: len(_lines(log)) >= 2, 120, "the worker's first episodes")
+        _wait_for(lambda: len(_lines(log)) >= kill_after, 120, "the worker's first episodes")
         workers = [p for p in _children(sweep.pid) if _alive(p)]
         assert workers, "the sweep runs its chain in a worker process"
         sweep.send_signal(signal.SIGKILL)

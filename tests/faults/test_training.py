@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 import pytest
+from points import fault_seeds
 from safetensors.torch import load_file
 from training_setup import FIELDS, TINY
 
@@ -42,13 +43,12 @@ def _epochs_checkpointed(out) -> int:
     return json.loads(latest.read_text())["epoch"] if latest.exists() else 0
 
 
-@pytest.mark.parametrize(
-    "sig, seed", [(signal.SIGKILL, 0), (signal.SIGKILL, 1), (signal.SIGINT, 2)]
-)
+@pytest.mark.parametrize("seed", fault_seeds([0, 2, 1]))
 def test_killed_training_resumes_to_the_uninterrupted_weights(
-    dataset, uninterrupted, tmp_path, sig, seed
+    dataset, uninterrupted, tmp_path, seed
 ):
     out = tmp_path / "run"
+    sig = signal.SIGINT if seed % 2 else signal.SIGKILL  # Ctrl-C, or a hard kill
     rng = np.random.default_rng(seed)
     wait_epochs = int(rng.integers(1, 4))  # kill after 1-3 checkpoints, somewhere in the next
     child = _start_training(dataset, out)

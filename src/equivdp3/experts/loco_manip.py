@@ -7,7 +7,7 @@ plus navigation segments:
     approach  ready     pelvis       wrists to a walking pose beside the body
               approach  box_stance   pelvis stance 0.45 m behind the box, facing the shelf
               engage    box_stance   pelvis stance 0.30 m behind the box (hands straddle it)
-    grasp     pregrasp  box_stance   palms 4 cm outside the squeezed faces
+    grasp     pregrasp  box_stance   palms 7 cm outside the squeezed faces
               squeeze   box_stance   palms 3 cm inside the faces (about 25 N per palm)
               lift      box_stance   the squeeze targets raised by 8 cm
     carry     back_off  pelvis       step back 0.25 m from the shelf
@@ -88,7 +88,8 @@ class Navigate:
 class LocoManipExpertConfig:
     """Grasp geometry, navigation gains and tolerances (metres, radians, control steps)."""
 
-    pre: float = 0.04  # palms this far outside the box faces before squeezing
+    pre: float = 0.07  # palms this far outside the box faces before squeezing (a box at a
+    # yaw reaches 2 cm further out at its corners than at its faces)
     # squeeze targets this far inside the faces (~25 N; docs/reference.md, "Palm friction grasp")
     squeeze: float = 0.03
     stance_far: float = 0.45  # pelvis behind the box centre before engaging
@@ -112,9 +113,10 @@ class LocoManipExpertConfig:
     near_speed: tuple[float, float, float] = (0.18, 0.2, 0.5)
     min_speed: tuple[float, float, float] = (0.06, 0.06, 0.12)  # smaller commands barely move
     backward_gain: float = 2.0  # backwards the policy tracks about 25 % of vx: push harder
-    tolerance: tuple[float, float] = (0.07, 0.06)  # stop walking inside (m, rad): the gait
+    tolerance: tuple[float, float] = (0.04, 0.06)  # stop walking inside (m, rad): the gait
     # runs on for about 0.5 s after a stop command, so it stops short and re-checks standing
-    settled: tuple[float, float] = (0.07, 0.08)  # accept once standing inside (m, rad)
+    settled: tuple[float, float] = (0.05, 0.08)  # accept once standing inside (m, rad): the
+    # square palms need the box centred within about 5 cm (7 cm dropped yawed boxes)
     settle_steps: int = 12
 
     def __post_init__(self) -> None:

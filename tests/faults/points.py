@@ -1,0 +1,24 @@
+"""Where the fault suite strikes: fixed seeds in CI, fresh random ones on demand.
+
+    EQUIVDP3_FAULT_SEEDS=random:20 pytest tests/faults   # 20 random points per kill test
+    EQUIVDP3_FAULT_SEEDS=1234,98 pytest tests/faults     # replay the points a run printed
+
+Each seed is in its test's id, so a failing random point can be replayed alone.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+
+def fault_seeds(default: list[int]) -> list[int]:
+    """``default`` unless ``EQUIVDP3_FAULT_SEEDS`` asks for random or given seeds."""
+    spec = os.environ.get("EQUIVDP3_FAULT_SEEDS", "").strip()
+    if not spec:
+        return list(default)
+    if spec.startswith("random:"):
+        n = int(spec.removeprefix("random:"))
+        return [int(s) for s in np.random.default_rng().integers(0, 2**31, n)]
+    return [int(s) for s in spec.split(",")]
