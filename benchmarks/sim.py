@@ -111,7 +111,11 @@ def per_call_costs(env, expert, seed: int, into_episode: int, repeats: int) -> d
     calls["IK solve (pink, one QP)"] = median_call_ms(
         lambda: env.ik.solve(pelvis_T_left, pelvis_T_right), repeats
     )
-    calls["physics substep (mj_step, 5 ms)"] = median_call_ms(lambda: mujoco.mj_step(m, d), repeats)
+    scratch = mujoco.MjData(m)  # bare substeps leave the legs unpowered: a walking robot would
+    mujoco.mj_copyData(scratch, m, d)  # fall and end the episode the next timing steps
+    calls["physics substep (mj_step, 5 ms)"] = median_call_ms(
+        lambda: mujoco.mj_step(m, scratch), repeats
+    )
     hold = env.hold_command()
     calls["control step (env.step, 4 substeps + IK, no cloud)"] = median_call_ms(
         lambda: env.step(hold, capture_cloud=False), min(repeats, 50)
