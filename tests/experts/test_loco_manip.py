@@ -26,7 +26,6 @@ def _priv(world_T_box, world_T_pelvis=None):
         "step": 0,
         "world_T_pelvis": planar_T(0.0, 0.18, 0.0) if world_T_pelvis is None else world_T_pelvis,
         "world_T_box_upright": world_T_box,
-        "world_T_box_stance": planar_T(*world_T_box[:2, 3], 0.0),  # the shelf faces +x
         "world_T_bin": planar_T(-0.25, -1.63, np.pi),
         "box_size": np.array([0.2, 0.25, 0.2]),
     }
@@ -44,34 +43,18 @@ def test_navigation_goals_retarget_with_their_frame():
     np.testing.assert_allclose(moved, planar(T @ box @ planar_T(-0.45, 0, 0)), atol=1e-12)
 
 
-def test_the_grasp_stance_faces_the_shelf_whatever_the_box_yaw():
-    """Nothing turns with the box before the place: a stance that turned with it made every
-    approach a different sidestep-and-turn (docs/learning.md, "A squared grasp stance")."""
-    for yaw in (-0.25, 0.0, 0.2):
-        box = planar_T(0.58, 0.18, yaw)
-        priv = _priv(box)
-        expert = LocoManipExpert(_FakeEnv(priv))
-        plan = {seg.name: seg for seg in expert.plan(priv)}
-        for name, behind in (("approach", 0.45), ("engage", 0.30)):
-            goal = expert.goal_pose(plan[name], priv)
-            np.testing.assert_allclose(goal, [0.58 - behind, 0.18, 0.0], atol=1e-12)
-        assert {plan[name].frame for name in ("pregrasp", "squeeze", "lift")} == {"box_stance"}
-
-
 def test_carry_stance_puts_the_held_box_on_its_goal():
-    """The box's centre on the goal, the pelvis at the goal's heading: a box held at a yaw
-    is carried at that yaw rather than squared by turning the body."""
     world_T_pelvis = planar_T(0.1, 0.2, -1.0)
-    pelvis_T_box = planar_T(0.33, 0.02, 0.25)
+    pelvis_T_box = planar_T(0.33, 0.02, 0.05)
     priv = _priv(world_T_pelvis @ pelvis_T_box, world_T_pelvis)
     expert = LocoManipExpert(_FakeEnv(priv))
     carry = Navigate("carry", "carry", "bin", planar_T(0, 0, np.pi / 2), moved="box")
     expert._begin_navigation(carry, priv)
-    goal = expert.goal_pose(carry, priv)
-    target = planar(priv["world_T_bin"] @ carry.frame_T_goal)
-    assert abs(goal[2] - target[2]) < 1e-9  # the pelvis takes the goal's heading
-    box_at_goal = planar_T(*goal) @ pelvis_T_box
-    np.testing.assert_allclose(box_at_goal[:2, 3], target[:2], atol=1e-9)
+    goal = planar_T(*expert.goal_pose(carry, priv))
+    box_at_goal = goal @ pelvis_T_box
+    np.testing.assert_allclose(
+        planar(box_at_goal), planar(priv["world_T_bin"] @ carry.frame_T_goal), atol=1e-9
+    )
 
 
 def test_bad_configs_and_env_are_named():

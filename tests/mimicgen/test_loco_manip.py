@@ -44,19 +44,19 @@ def test_stance_goals_in_the_source_scene_are_the_source_stances(source, env):
     priv = env.privileged()
     walker = StanceWalker(env)
     span = source.span("walk_to_box")
-    frame = span.spec.frame  # box_stance: the box's position, the shelf's heading
-    world_T_box_src = source.frame_pose(frame, span.start)
+    world_T_box_src = source.frame_pose("box_upright", span.start)
     for name, _start, stop in span.segments:
-        nav = walker.retargeted(name, frame, source, world_T_box_src, stop)
-        goal = planar(priv[f"world_T_{frame}"] @ nav.frame_T_goal)
+        nav = walker.retargeted(name, "box_upright", source, world_T_box_src, stop)
+        goal = planar(priv["world_T_box_upright"] @ nav.frame_T_goal)
         np.testing.assert_allclose(goal, planar(source.world_T_pelvis[stop - 1]), atol=1e-5)
     carry = source.span("carry")
     name, _start, stop = carry.segments[0]
     nav = walker.retargeted(name, "bin", source, source.frame_pose("bin", carry.start), stop)
-    assert nav.moved == "box"  # the carried box is aimed over the bin, as the source's was,
-    goal = planar(priv["world_T_bin"] @ nav.frame_T_goal)  # with the source's pelvis heading
-    np.testing.assert_allclose(goal[:2], source.frame_pose(frame, stop - 1)[:2, 3], atol=1e-5)
-    assert abs(_wrap(goal[2] - planar(source.world_T_pelvis[stop - 1])[2])) < 1e-5
+    assert nav.moved == "box"  # the carried box is aimed over the bin, as the source's was
+    box_goal = planar(priv["world_T_bin"] @ nav.frame_T_goal)
+    np.testing.assert_allclose(
+        box_goal, planar(source.frame_pose("box_upright", stop - 1)), atol=1e-5
+    )
 
 
 def test_attempts_in_the_source_scene_and_a_new_scene_succeed(source, env):

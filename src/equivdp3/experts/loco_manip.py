@@ -5,11 +5,11 @@ Built, like the Task 2 expert, from object-centric segments that MimicGen can re
 plus navigation segments:
 
     approach  ready     pelvis       wrists to a walking pose beside the body
-              approach  box_stance   pelvis stance 0.45 m behind the box, facing the shelf
-              engage    box_stance   pelvis stance 0.30 m behind the box (hands straddle it)
-    grasp     pregrasp  box_stance   palms 7 cm outside the squeezed faces
-              squeeze   box_stance   palms 3 cm inside the faces (about 25 N per palm)
-              lift      box_stance   the squeeze targets raised by 8 cm
+              approach  box_upright  pelvis stance 0.45 m behind the box, facing it
+              engage    box_upright  pelvis stance 0.30 m behind the box (hands straddle it)
+    grasp     pregrasp  box_upright  palms 4 cm outside the squeezed faces
+              squeeze   box_upright  palms 3 cm inside the faces (about 25 N per palm)
+              lift      box_upright  the squeeze targets raised by 8 cm
     carry     back_off  pelvis       step back 0.25 m from the shelf
               carry     bin          the carried box 10 cm short of the bin centre: the
                                      shins stop at the near wall (stance follows)
@@ -18,12 +18,7 @@ plus navigation segments:
               release   box_upright  palms 8 cm outside the faces and 6 cm back: it drops in
 
 A navigation segment's goal is a planar pose in an object frame, so re-targeting it to a
-transformed pre-grasp stance is the same composition as for wrist targets. The approach and
-the grasp are set in ``box_stance`` (the box's position, the shelf's heading): the robot walks
-straight to the shelf, faces it squarely whatever the box's yaw and squeezes with square
-palms, which turn the box towards square between them. A stance and wrists that turned with
-the box made every approach a different sidestep-and-turn, which a planner trained on 10
-demonstrations did not learn (docs/learning.md, "A squared grasp stance"). Navigation is
+transformed pre-grasp stance is the same composition as for wrist targets. Navigation is
 closed-loop on the privileged pelvis pose (the policy under-shoots turns by about 10 % and
 forward speed by about 20 %, docs/reference.md, "Carrying while walking"): far from the goal it
 turns to the bearing (holding the spot where the turn began: turning in place, the gait
@@ -59,10 +54,8 @@ class Navigate:
     ``world_T_goal = world_T_frame @ frame_T_goal`` with ``frame`` a key ``world_T_<frame>``
     of env.privileged(), read live (``box_upright``, ``bin``) or, for ``pelvis``, frozen at
     the segment's start. For ``moved="box"`` the stance is
-    ``world_T_pelvis_goal = world_T_box_goal @ inv(Tr(pelvis_T_box))`` with ``Tr`` the box's
-    planar position in the pelvis frame, read live: the box's centre goes on the goal and the
-    pelvis takes the goal's heading. A box held at a yaw (the squared stance grasps it as it
-    lies) is carried at that yaw; turning the pelvis to square it made the walk miss. The wrists hold their last targets.
+    ``world_T_pelvis_goal = world_T_box_goal @ inv(pelvis_T_box)`` with the box's planar pose
+    in the pelvis frame read live. The wrists hold their last targets.
     """
 
     name: str
@@ -88,8 +81,7 @@ class Navigate:
 class LocoManipExpertConfig:
     """Grasp geometry, navigation gains and tolerances (metres, radians, control steps)."""
 
-    pre: float = 0.07  # palms this far outside the box faces before squeezing (a box at a
-    # yaw reaches 2 cm further out at its corners than at its faces)
+    pre: float = 0.04  # palms this far outside the box faces before squeezing
     # squeeze targets this far inside the faces (~25 N; docs/reference.md, "Palm friction grasp")
     squeeze: float = 0.03
     stance_far: float = 0.45  # pelvis behind the box centre before engaging
@@ -113,10 +105,9 @@ class LocoManipExpertConfig:
     near_speed: tuple[float, float, float] = (0.18, 0.2, 0.5)
     min_speed: tuple[float, float, float] = (0.06, 0.06, 0.12)  # smaller commands barely move
     backward_gain: float = 2.0  # backwards the policy tracks about 25 % of vx: push harder
-    tolerance: tuple[float, float] = (0.04, 0.06)  # stop walking inside (m, rad): the gait
+    tolerance: tuple[float, float] = (0.07, 0.06)  # stop walking inside (m, rad): the gait
     # runs on for about 0.5 s after a stop command, so it stops short and re-checks standing
-    settled: tuple[float, float] = (0.05, 0.08)  # accept once standing inside (m, rad): the
-    # square palms need the box centred within about 5 cm (7 cm dropped yawed boxes)
+    settled: tuple[float, float] = (0.07, 0.08)  # accept once standing inside (m, rad)
     settle_steps: int = 12
 
     def __post_init__(self) -> None:
@@ -163,21 +154,21 @@ class LocoManipExpert(SegmentExpert):
             Navigate(
                 "approach",
                 "approach",
-                "box_stance",
+                "box_upright",
                 tf.planar_T(-c.stance_far, 0, 0),
                 max_steps=400,
             ),
             Navigate(
                 "engage",
                 "approach",
-                "box_stance",
+                "box_upright",
                 tf.planar_T(-c.stance_grasp, 0, 0),
                 max_speed=0.25,
                 max_steps=300,
             ),
-            wrists("pregrasp", "grasp", "box_stance", half_y + c.pre, 0.0, 40),
-            wrists("squeeze", "grasp", "box_stance", grip, 0.0, 40, hold=5),
-            wrists("lift", "grasp", "box_stance", grip, c.lift, 40, hold=10),
+            wrists("pregrasp", "grasp", "box_upright", half_y + c.pre, 0.0, 40),
+            wrists("squeeze", "grasp", "box_upright", grip, 0.0, 40, hold=5),
+            wrists("lift", "grasp", "box_upright", grip, c.lift, 40, hold=10),
             Navigate("back_off", "carry", "pelvis", tf.planar_T(-c.back_off, 0, 0), max_steps=200),
             Navigate("carry", "carry", "bin", carry_T, moved="box", max_speed=0.35),
             wrists("lower", "place", "box_upright", grip, -c.lower, 40, 10, -c.reach),
@@ -229,9 +220,9 @@ class LocoManipExpert(SegmentExpert):
         else:
             world_T_frame = priv[f"world_T_{seg.frame}"]
         world_T_goal = world_T_frame @ seg.frame_T_goal
-        if seg.moved == "box":  # the box in hand, its position in the pelvis frame, now
+        if seg.moved == "box":  # the box in hand, planar, in the pelvis frame, now
             pelvis_T_box = tf.inv_T(priv["world_T_pelvis"]) @ priv["world_T_box_upright"]
-            world_T_goal = world_T_goal @ tf.planar_T(*-pelvis_T_box[:2, 3], 0.0)
+            world_T_goal = world_T_goal @ tf.inv_T(tf.planar_T(*tf.planar(pelvis_T_box)))
         return tf.planar(world_T_goal)
 
     def _navigate(self, seg: Navigate, priv) -> tuple[np.ndarray, bool]:

@@ -70,8 +70,8 @@ PICK_PLACE_SUBTASKS: tuple[SubtaskSpec, ...] = (
 # split at segment level into arm and navigation subtasks (experts/loco_manip.py).
 LOCO_MANIP_SUBTASKS: tuple[SubtaskSpec, ...] = (
     SubtaskSpec("ready", "pelvis", "arm", ("ready",)),
-    SubtaskSpec("walk_to_box", "box_stance", "navigate", ("approach", "engage")),
-    SubtaskSpec("grasp", "box_stance", "arm", ("pregrasp", "squeeze", "lift")),
+    SubtaskSpec("walk_to_box", "box_upright", "navigate", ("approach", "engage")),
+    SubtaskSpec("grasp", "box_upright", "arm", ("pregrasp", "squeeze", "lift")),
     SubtaskSpec("back_off", "pelvis", "navigate", ("back_off",)),
     SubtaskSpec("carry", "bin", "navigate", ("carry",)),
     SubtaskSpec("place", "bin", "arm", ("lower", "release")),

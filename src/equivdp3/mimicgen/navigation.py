@@ -7,12 +7,11 @@ open-loop they end anywhere. What a navigation segment *achieves* is a stance re
 object, and that is what is re-targeted (docs/mimicgen.md):
 
     moved = pelvis:  frame_T_goal = inv(P(world_T_obj_src)) @ P(world_T_pelvis_src[end])
-    moved = box:     frame_T_goal = inv(P(world_T_obj_src)) @ (xy(box_src[end]), yaw(pelvis_src[end]))
+    moved = box:     frame_T_goal = inv(P(world_T_obj_src)) @ P(world_T_box_src[end])
 
 with ``P`` the planar projection (x, y, yaw), ``world_T_obj_src`` the reference object at the
-subtask's start in the source (``box_stance``, ``bin``, or the pelvis itself for a step back)
-and ``[end]`` the subtask's last source step: a carry puts the box's centre where the source's
-was, with the pelvis at the source's heading (``experts.loco_manip.Navigate``). The new episode's goal is
+subtask's start in the source (``box_upright``, ``bin``, or the pelvis itself for a step back)
+and ``[end]`` the subtask's last source step. The new episode's goal is
 ``world_T_obj_new @ frame_T_goal`` (= ``retarget_stance``), reached by the Task 1 expert's own
 closed-loop walk (``experts.loco_manip.Navigate``), so generated walks are as reliable as the
 expert's. The wrists hold their last command in the pelvis frame while walking, as in the
@@ -31,7 +30,6 @@ from equivdp3.mimicgen.exceptions import AnnotationError
 from equivdp3.spec import Command
 
 C = Command
-BOX_FRAME = "box_stance"  # a box frame every Task 1 source records (only its position is read)
 
 
 def stance_goal(world_T_obj_src: np.ndarray, world_T_moved_src_end: np.ndarray) -> np.ndarray:
@@ -67,10 +65,11 @@ class StanceWalker(LocoManipExpert):
                 f"({sorted(templates)}); record the source with the current expert"
             )
         template = templates[name]
-        moved_end = src.world_T_pelvis[stop - 1]
-        if template.moved == "box":  # the box's centre, the pelvis's heading
-            box_xy = src.frame_pose(BOX_FRAME, stop - 1)[:2, 3]
-            moved_end = planar_T(*box_xy, planar(moved_end)[2])
+        moved_end = (
+            src.frame_pose("box_upright", stop - 1)
+            if template.moved == "box"
+            else src.world_T_pelvis[stop - 1]
+        )
         return replace(template, frame=frame, frame_T_goal=stance_goal(world_T_obj_src, moved_end))
 
     def walk(self, execution, nav: Navigate, hold: np.ndarray, noisy) -> None:

@@ -165,15 +165,8 @@ class LocoManipEnv(BoxInBinEnv):
         # the box heading is taken within a quarter turn of the pelvis heading, wherever the
         # robot walks (a world-based heading sent both hands to the wrong side after a turn)
         pelvis_yaw = tf.yaw_of(d.xmat[self._pelvis].reshape(3, 3))
-        box = self._box_bin_privileged(pelvis_yaw)
         return {
-            **box,
-            # the approach and grasp frame: the box's position with the shelf's heading (the
-            # robot's start heading), so the robot faces the shelf squarely whatever the box's
-            # yaw (docs/learning.md, "A squared grasp stance")
-            "world_T_box_stance": tf.make_T(
-                box["world_T_box"][:3, 3], tf.rot_z(self.task_config.robot_yaw)
-            ),
+            **self._box_bin_privileged(pelvis_yaw),
             "shelf_height": self.task_config.shelf_height,
             "base_height_command": self.leg_controller.base_height,
             # where the robot stands: the feet midpoint does not sway with the pelvis
