@@ -192,19 +192,17 @@ def main() -> None:
         from equivdp3.io import atomic_write_json
         from equivdp3.stamp import benchmark_record
 
-        atomic_write_json(
-            args.json,
-            benchmark_record({
-                "task": args.task,
-                "camera_grid": grid,
-                "lengths": lengths,
-                "cpu": cpu,
-                "load_average": [load_before[0], load_after[0]],
-                "real_time_factor": rtf,
-                "per_call_ms": {k: v for k, v in calls.items() if k != "state"},
-                "per_call_state": calls["state"],
-            }, threads=1),
-        )  # fmt: skip
+        results = {
+            "task": args.task,
+            "camera_grid": grid,
+            "lengths": lengths,
+            "cpu": cpu,
+            "load_average": [load_before[0], load_after[0]],
+            "real_time_factor": rtf,
+            "per_call_ms": {k: v for k, v in calls.items() if k != "state"},
+            "per_call_state": calls["state"],
+        }
+        atomic_write_json(args.json, benchmark_record(results, threads=1))
     env.close()
 
 
