@@ -15,7 +15,7 @@ from equivdp3.eval import EvalConfig, RecordMismatch, evaluate, is_complete
 from equivdp3.io import read_jsonl
 
 TIMING = ("chunk_latency_ms", "stalls")
-EPISODES, MAX_STEPS = 3, 16
+EPISODES, MAX_STEPS = 6, 32  # enough episodes that a kill after the first record lands mid-run
 
 
 @pytest.fixture(scope="module")
