@@ -3,7 +3,6 @@ still writing its run folders, and the next sweep resumes with no episode lost o
 
 from __future__ import annotations
 
-import json
 import os
 import signal
 import subprocess
@@ -15,6 +14,8 @@ import numpy as np
 import pytest
 import yaml
 from points import fault_seeds
+
+from equivdp3.io import read_jsonl
 
 pytest.importorskip("mujoco")
 
@@ -50,8 +51,8 @@ def _wait_for(predicate, timeout: float, what: str) -> None:
         time.sleep(0.1)
 
 
-def _lines(log: Path) -> list[str]:
-    return log.read_text().splitlines() if log.exists() else []
+def _logged(log: Path) -> list[dict]:
+    return read_jsonl(log) if log.exists() else []
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="parent-death signal is Linux")
@@ -82,7 +83,7 @@ def test_a_killed_sweep_leaves_no_worker_and_resumes_exactly(tmp_path, seed):
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     sweep = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
-        _wait_for(lambda: len(_lines(log)) >= kill_after, 120, "the worker's first episodes")
+        _wait_for(lambda: len(_logged(log)) >= kill_after, 120, "the worker's first episodes")
         workers = [p for p in _children(sweep.pid) if _alive(p)]
         assert workers, "the sweep runs its chain in a worker process"
         sweep.send_signal(signal.SIGKILL)
@@ -91,12 +92,12 @@ def test_a_killed_sweep_leaves_no_worker_and_resumes_exactly(tmp_path, seed):
     finally:
         if sweep.poll() is None:
             sweep.kill()
-    written = len(_lines(log))
+    written = len(_logged(log))
     assert written < EPISODES, "the sweep was killed before its evaluation ended"
     time.sleep(1.0)
-    assert len(_lines(log)) == written, "nothing writes the run folder after the kill"
+    assert len(_logged(log)) == written, "nothing writes the run folder after the kill"
 
     done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
-    episodes = [json.loads(line)["episode"] for line in _lines(log) if line.strip()]
+    episodes = [r["episode"] for r in _logged(log)]
     assert sorted(episodes) == list(range(EPISODES)), "no episode lost or repeated"
