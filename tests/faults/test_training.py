@@ -50,7 +50,7 @@ def test_killed_training_resumes_to_the_uninterrupted_weights(
     out = tmp_path / "run"
     sig = signal.SIGINT if seed % 2 else signal.SIGKILL  # Ctrl-C, or a hard kill
     rng = np.random.default_rng(seed)
-    wait_epochs = int(rng.integers(1, 4))  # kill after 1-3 checkpoints, somewhere in the next
+    wait_epochs = int(rng.integers(1, 4))  # kill after 1-3 epochs, somewhere in the next
     child = _start_training(dataset, out)
     deadline = time.monotonic() + 300
     while _epochs_checkpointed(out) < wait_epochs and child.poll() is None:

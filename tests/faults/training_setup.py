@@ -11,6 +11,7 @@ FIELDS = dict(
     warmup_steps=2,
     n_demo=6,
     checkpoint_every=1,
+    checkpoint_every_steps=3,  # kills land inside mid-epoch checkpoints too
     deterministic=True,
     num_threads=1,
 )

@@ -65,6 +65,26 @@ def test_interrupted_and_resumed_run_equals_uninterrupted(dataset, tmp_path):
     assert not np.allclose(weights(other)["unet.head.1.bias"], a["unet.head.1.bias"])
 
 
+def test_a_run_stopped_inside_an_epoch_resumes_to_the_uninterrupted_weights(dataset, tmp_path):
+    full = train(config(dataset, tmp_path / "full"), progress=False)
+    per_epoch = read_jsonl(full / "train_log.jsonl")[0]["step"]
+    assert per_epoch >= 3, "the tiny run needs epochs of several steps"
+    part = tmp_path / "part"
+    stop = per_epoch + per_epoch // 2  # inside the second epoch
+    train(config(dataset, part, checkpoint_every_steps=2), progress=False, stop_after_steps=stop)
+    latest = json.loads((part / "checkpoints" / "latest.json").read_text())
+    assert latest["epoch"] == 1 and latest["stem"] == f"epoch_0001_step_{stop:08d}"
+    assert [r["epoch"] for r in read_jsonl(part / "train_log.jsonl")] == [1]
+    train(config(dataset, part), progress=False, resume=True)  # checkpointing may change
+    a, b = weights(full), weights(part)
+    for k in a:
+        np.testing.assert_allclose(b[k].numpy(), a[k].numpy(), rtol=0, atol=1e-6, err_msg=k)
+    log_a, log_b = read_jsonl(full / "train_log.jsonl"), read_jsonl(part / "train_log.jsonl")
+    assert [r["step"] for r in log_b] == [r["step"] for r in log_a]
+    for ra, rb in zip(log_a, log_b, strict=True):  # the split epoch's loss is the whole epoch's
+        assert ra["train_loss"] == pytest.approx(rb["train_loss"], abs=1e-6)
+
+
 def test_run_directory_contract(dataset, tmp_path):
     run = train(config(dataset, tmp_path / "run", epochs=2, encoder="pointnet"), progress=False)
     cfg = json.loads((run / "config.json").read_text())

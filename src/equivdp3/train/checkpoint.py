@@ -2,7 +2,9 @@
 
 One checkpoint is ``checkpoints/epoch_XXXX.safetensors`` (model/*, ema/*, optim/<i>/<key>,
 rng/*) plus ``epoch_XXXX.json`` (epoch, step, optimiser param groups, LR-scheduler and EMA
-scalars). ``checkpoints/latest.json`` names the newest complete pair and is written last,
+scalars); one inside an epoch is ``epoch_XXXX_step_YYYYYYYY.*`` (XXXX epochs done), so it
+never overwrites the pair the latest pointer may still name, and names sort in training
+order. ``checkpoints/latest.json`` names the newest complete pair and is written last,
 so a crash while writing leaves the previous checkpoint in charge. Restoring all of it
 (weights, AdamW moments, schedule position, EMA, torch RNG, data-order epoch) makes a
 resumed run bit-identical to an uninterrupted one on a deterministic backend.
@@ -58,8 +60,10 @@ def save_checkpoint(
     generator: torch.Generator,
     extra: dict | None = None,
     keep: int = 1,
+    mid_epoch: bool = False,
 ) -> Path:
-    """Write the checkpoint for the end of ``epoch``; keep the newest ``keep``."""
+    """Write the checkpoint for the end of ``epoch`` (or, ``mid_epoch``, at ``step`` after
+    ``epoch`` epochs); keep the newest ``keep``."""
     from safetensors.torch import save_file
 
     directory.mkdir(parents=True, exist_ok=True)
@@ -85,7 +89,7 @@ def save_checkpoint(
         "rng_device": generator.device.type,
         **(extra or {}),
     }
-    stem = f"epoch_{epoch:04d}"
+    stem = f"epoch_{epoch:04d}" + (f"_step_{step:08d}" if mid_epoch else "")
     atomic_write(directory / f"{stem}.safetensors", lambda p: save_file(tensors, str(p)))
     atomic_write_json(directory / f"{stem}.json", meta)
     finished = bool((extra or {}).get("finished", False))

@@ -37,6 +37,9 @@ class TrainConfig:
     ema_power: float = 0.75
     ema_max_decay: float = 0.9999
     checkpoint_every: int = 10  # epochs
+    # also checkpoint inside an epoch every this many gradient steps (None: epoch ends only),
+    # so a long epoch (Task 1 at EquivDP3's speed: about 10 minutes) loses little to a kill
+    checkpoint_every_steps: int | None = None
     max_steps: int | None = None  # optional cap on gradient steps (schedule follows it)
     max_val_windows: int = 512  # validation windows evaluated per epoch (fixed subset)
     # gradient steps at which the EMA policy is also saved to snapshots/step_<k>/ (learning
@@ -62,6 +65,8 @@ class TrainConfig:
             "lr": self.lr > 0,
             "warmup_steps": self.warmup_steps >= 0,
             "checkpoint_every": self.checkpoint_every >= 1,
+            "checkpoint_every_steps": self.checkpoint_every_steps is None
+            or self.checkpoint_every_steps >= 1,
             "max_val_windows": self.max_val_windows >= 0,
             "weight_decay": self.weight_decay >= 0,
             "betas": len(self.betas) == 2 and all(0 <= b < 1 for b in self.betas),
@@ -96,7 +101,12 @@ class TrainConfig:
 
 TRAIN_PRESETS: dict[str, dict[str, Any]] = {
     "paper": {"batch_size": 128, "warmup_steps": 500, "checkpoint_every": 10},
-    "cpu": {"batch_size": 64, "warmup_steps": 100, "checkpoint_every": 5},
+    "cpu": {
+        "batch_size": 64,
+        "warmup_steps": 100,
+        "checkpoint_every": 5,
+        "checkpoint_every_steps": 250,
+    },
 }
 
 

@@ -18,7 +18,7 @@ import json
 import math
 import shutil
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -52,7 +52,9 @@ TRAIN_ARTEFACTS = (
     "policy",
     SNAPSHOTS,
 )
-RESUME_IGNORES = ("device", "num_threads", "out")  # a run folder may move
+# a run folder may move to another device and thread count, and checkpoint more or less
+# often: none of these change the weights
+RESUME_IGNORES = ("device", "num_threads", "out", "checkpoint_every", "checkpoint_every_steps")
 
 
 def resolve_device(name: str) -> torch.device:
@@ -299,16 +301,18 @@ def train(
     force: bool = False,
     progress: bool = True,
     stop_after_epochs: int | None = None,
+    stop_after_steps: int | None = None,
 ) -> Path:
     """Train (or resume) the run in ``cfg.out``; returns the run directory. The dataset is
     validated first (structure; values of the loaded episodes), so a bad store fails before
-    any training. ``stop_after_epochs`` ends the call early with a checkpoint, leaving an
-    unfinished run that ``resume=True`` continues (used to test exact resume)."""
+    any training. ``stop_after_epochs`` / ``stop_after_steps`` end the call early with a
+    checkpoint (at an epoch's end / inside one), leaving an unfinished run that
+    ``resume=True`` continues (used to test exact resume)."""
     with contextlib.ExitStack() as held:  # the run's lock, taken once the inputs are valid
         run = _set_up(cfg, resume, force, held)
         if run is None:
             return Path(cfg.out)
-        return _train(run, cfg, resume, progress, stop_after_epochs)
+        return _train(run, cfg, resume, progress, _Stop(stop_after_epochs, stop_after_steps))
 
 
 def _lock_run(out: Path, held: contextlib.ExitStack) -> None:
@@ -321,21 +325,45 @@ def _lock_run(out: Path, held: contextlib.ExitStack) -> None:
     held.enter_context(exclusive_lock(out / ".lock", busy))
 
 
-def _train(run: _Run, cfg, resume, progress, stop_after_epochs) -> Path:
+@dataclass(frozen=True)
+class _Stop:
+    """Where a test ends a call early (None: never)."""
+
+    epochs: int | None = None
+    steps: int | None = None
+
+
+@dataclass
+class _EpochSoFar:
+    """The part of an epoch done before a mid-epoch checkpoint (empty at an epoch's start)."""
+
+    batches: int = 0
+    losses: list[float] = field(default_factory=list)
+    samples: int = 0
+    time_s: float = 0.0
+
+    @classmethod
+    def from_checkpoint(cls, meta: dict) -> _EpochSoFar:
+        part = meta.get("epoch_so_far")
+        return cls(**part) if part else cls()
+
+
+def _train(run: _Run, cfg, resume, progress, stop: _Stop) -> Path:
     opt = _optimisation(run)
     ckpt_dir = run.out / "checkpoints"
     log_path = run.out / "train_log.jsonl"
-    start_epoch, step = 0, 0
+    start_epoch, step, so_far = 0, 0, _EpochSoFar()
     if resume and latest_checkpoint(ckpt_dir) is not None:
         meta = load_checkpoint(ckpt_dir, **_checkpoint_state(opt, run.model))
         start_epoch, step = int(meta["epoch"]), int(meta["step"])
+        so_far = _EpochSoFar.from_checkpoint(meta)
     # drop log lines of epochs after the checkpoint (a crash after logging, before saving)
     log = (
         [r for r in read_jsonl(log_path) if r["epoch"] <= start_epoch] if log_path.exists() else []
     )
     atomic_write_text(log_path, "".join(json.dumps(r, sort_keys=True) + "\n" for r in log))
     with _torch_settings(cfg.deterministic, cfg.num_threads):
-        _epochs(run, opt, log, start_epoch, step, progress, stop_after_epochs)
+        _epochs(run, opt, log, start_epoch, step, so_far, progress, stop)
     return run.out
 
 
@@ -345,11 +373,13 @@ def _epochs(
     log: list[dict],
     start_epoch: int,
     step: int,
+    so_far: _EpochSoFar,
     progress: bool,
-    stop_after_epochs: int | None,
+    stop: _Stop,
 ) -> None:
-    """The epoch loop: steps, snapshots, per-epoch validation and log line, checkpoints, and
-    the final EMA policy."""
+    """The epoch loop: steps, snapshots, per-epoch validation and log line, checkpoints (at
+    epoch ends, and every ``checkpoint_every_steps`` inside an epoch), and the final EMA
+    policy. ``so_far`` is the first epoch's part done before a mid-epoch checkpoint."""
     from tqdm.auto import tqdm
 
     cfg, model, out = run.cfg, run.model, run.out
@@ -360,17 +390,31 @@ def _epochs(
         with ema_weights(opt.ema, model):
             model.save_pretrained(directory, extra={"task": run.task, "step": step, **extra})
 
+    def checkpoint(epochs_done: int, mid_epoch: bool = False, **extra) -> None:
+        save_checkpoint(
+            out / "checkpoints",
+            epoch=epochs_done,
+            step=step,
+            extra=extra,
+            mid_epoch=mid_epoch,
+            **_checkpoint_state(opt, model),
+        )
+
     model.train()
     epochs_run = 0
+    every = cfg.checkpoint_every_steps
     for epoch in range(start_epoch, cfg.epochs):
         if step >= opt.total_steps:
             break
-        t0 = time.perf_counter()
+        part, so_far = so_far, _EpochSoFar()
+        t0 = time.perf_counter() - part.time_s
         order = _epoch_order(len(run.train_data), cfg.seed, epoch)
         bar = tqdm(
-            range(opt.steps_per_epoch), desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=not progress
+            range(part.batches, opt.steps_per_epoch),
+            desc=f"epoch {epoch + 1}/{cfg.epochs}",
+            disable=not progress,
         )
-        losses, samples = [], 0
+        losses, samples = part.losses, part.samples
         for b in bar:
             ids = order[b * cfg.batch_size : (b + 1) * cfg.batch_size]
             batch = run.train_data.batch(ids, run.device)
@@ -387,8 +431,16 @@ def _epochs(
             if step in snapshots:
                 elapsed = train_s + time.perf_counter() - t0
                 save_ema_policy(snapshot_dir(out, step), epoch=epoch + 1, train_s=elapsed)
-            if step >= opt.total_steps:
-                break
+            if step >= opt.total_steps or b + 1 == opt.steps_per_epoch:
+                break  # the epoch's end checkpoints below
+            stopping = stop.steps is not None and step >= stop.steps
+            if stopping or (every is not None and step % every == 0):
+                seconds = time.perf_counter() - t0
+                now = _EpochSoFar(b + 1, losses, samples, seconds)
+                checkpoint(epoch, mid_epoch=True, epoch_so_far=vars(now))
+            if stopping:
+                bar.close()
+                return
         bar.close()
         train_time = time.perf_counter() - t0
         train_s += train_time
@@ -410,17 +462,13 @@ def _epochs(
         log.append(record)
         epochs_run += 1
         done = epoch + 1 == cfg.epochs or step >= opt.total_steps
-        stopping = stop_after_epochs is not None and epochs_run >= stop_after_epochs
+        stopping = (stop.epochs is not None and epochs_run >= stop.epochs) or (
+            stop.steps is not None and step >= stop.steps
+        )
         if done:
             save_ema_policy(out / "policy", epoch=epoch + 1, train_s=train_s)
         if done or stopping or (epoch + 1) % cfg.checkpoint_every == 0:
-            save_checkpoint(
-                out / "checkpoints",
-                epoch=epoch + 1,
-                step=step,
-                extra={"finished": done},
-                **_checkpoint_state(opt, model),
-            )
+            checkpoint(epoch + 1, finished=done)
             plot_losses(log, out / "loss_curve.png", run.title)
         if done or stopping:
             break
