@@ -101,7 +101,8 @@ TASK_SPECS: dict[str, TaskSpec] = {
 TASKS = tuple(TASK_SPECS)
 PAPER_TASKS = tuple(name for name, t in TASK_SPECS.items() if t.paper)
 CONDITIONS = ("id", "ood", "camera")
-SIGHTED_ENCODERS = ("equivdp3", "pointnet", "pointnet_aug", "dgcnn", "pct")
+# ``equivdp3_chiral`` (beyond the paper): EquivDP3 that tells a scene from its mirror image
+SIGHTED_ENCODERS = ("equivdp3", "equivdp3_chiral", "pointnet", "pointnet_aug", "dgcnn", "pct")
 # controls whose latent does not depend on the cloud: ``blind`` is the paper's (EquivDP3's
 # architecture fed a zeroed cloud), ``proprio`` has no cloud latent at all (width 0)
 CLOUDLESS_ENCODERS = ("blind", "proprio")

@@ -5,6 +5,7 @@ import torch
 
 from equivdp3.encoders import InvalidPointCloud, UnknownEncoder, available, make
 from equivdp3.encoders.invariance import PAPER_PARAMETERS, seeded_encoder
+from equivdp3.encoders.pointnet import random_rotations
 from equivdp3.encoders.synthetic import structured_clouds
 from equivdp3.spec import ENCODERS, SIGHTED_ENCODERS
 
@@ -181,3 +182,21 @@ def test_equivdp3_latent_depends_on_the_cloud(clouds):
         assert ((z_a - z_b).norm(dim=1) > 0.05 * z_a.norm(dim=1)).all()
         y_a, y_b = literal(clouds), literal(other)
         assert ((y_a - y_b).norm(dim=1) < 1e-3 * y_a.norm(dim=1)).all()
+
+
+def test_equivdp3_sees_a_mirrored_scene_as_the_same_unless_chiral(clouds):
+    """The paper's encoder is invariant to reflections too (every VN op commutes with O(3)):
+    a box yawed left and one yawed right look alike. The chiral frame tells them apart and
+    keeps rotation, translation and scale invariance."""
+    mirror = torch.tensor([1.0, -1.0, 1.0])
+    plain = seeded_encoder("equivdp3", 0).eval()
+    chiral = seeded_encoder("equivdp3_chiral", 0).eval()
+    rot = random_rotations(len(clouds), generator=torch.Generator().manual_seed(1))
+    moved = 1.7 * clouds @ rot.transpose(1, 2) + torch.tensor([0.3, -0.2, 0.5])
+    with torch.no_grad():
+        z = plain(clouds)
+        torch.testing.assert_close(plain(clouds * mirror), z, atol=1e-5, rtol=0)
+        zc = chiral(clouds)
+        torch.testing.assert_close(chiral(moved), zc, atol=1e-4, rtol=0)
+        gap = (chiral(clouds * mirror) - zc).norm(dim=1) / zc.norm(dim=1)
+    assert gap.min() > 1e-2, gap  # invariance errors are below 1e-5

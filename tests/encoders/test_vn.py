@@ -121,6 +121,32 @@ def test_std_feature_is_invariant_and_quadratic_in_scale(gen):
     torch.testing.assert_close(out.reshape(B, 16, 3)[:, 3], coords)
 
 
+MIRROR = torch.diag(torch.tensor([1.0, -1.0, 1.0], dtype=torch.float64))
+
+
+@pytest.mark.parametrize("chiral", [False, True])
+def test_std_feature_keeps_rotation_and_scale_invariance_either_way(gen, chiral):
+    std = seeded(VNStdFeature, 16, (8, 4), chiral=chiral)
+    v, rot = features(16, gen, points=False), rotations(gen)
+    out = std(v)
+    assert out.shape == (B, 48)
+    torch.testing.assert_close(std.frame(rotate(v, rot)), rotate(std.frame(v), rot))
+    torch.testing.assert_close(std(rotate(v, rot)), out)
+    torch.testing.assert_close(std(2.0 * v), 4.0 * out)
+
+
+def test_std_feature_is_mirror_invariant_unless_chiral(gen):
+    v = features(16, gen, points=False)
+    mirrored = rotate(v, MIRROR.expand(B, 3, 3))
+    plain = seeded(VNStdFeature, 16, (8, 4))
+    torch.testing.assert_close(plain(mirrored), plain(v))  # every VN op commutes with O(3)
+    chiral = seeded(VNStdFeature, 16, (8, 4), chiral=True)
+    out, out_m = chiral(v).reshape(B, 16, 3), chiral(mirrored).reshape(B, 16, 3)
+    torch.testing.assert_close(out_m[..., :2], out[..., :2])  # on e_1, e_2: the same
+    torch.testing.assert_close(out_m[..., 2], -out[..., 2])  # on e_1 x e_2: the sign flips
+    assert out[..., 2].abs().mean() > 1e-2 * out.abs().mean()
+
+
 def test_layers_reject_bad_widths():
     with pytest.raises(ValueError):
         VNLinear(0, 3)

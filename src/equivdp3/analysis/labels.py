@@ -29,6 +29,7 @@ def is_sighted(encoder: str) -> bool:
 
 ENCODER_LABELS: dict[str, str] = {
     "equivdp3": "EquivDP3 (ours)",
+    "equivdp3_chiral": "EquivDP3, chiral",
     "pointnet": "PointNet",
     "pointnet_aug": "PointNet+Aug",
     "dgcnn": "DGCNN",

@@ -49,6 +49,11 @@ class EquivDP3Encoder(PointCloudEncoder):
     it, which makes the latent input independent once the LayerNorm is on (kept for the
     record and tested as such).
 
+    The VN part is mirror invariant too (``VNStdFeature``): a scene and its mirror image give
+    one latent, so a box yawed left and one yawed right by as much, or a layout and its
+    left-right swap, look the same. ``chiral=True`` (a departure from Algorithm 1) keeps the
+    three invariances and tells mirror images apart.
+
     ``eval_precision="float64"`` (default): in eval mode the VN part (centring, lift, VN
     blocks, pool, StdFeature) runs in float64 and the invariant descriptor is cast back.
     Why: the hard gate and the max-pool by norm are discontinuous, and float32 round-off in
@@ -76,6 +81,7 @@ class EquivDP3Encoder(PointCloudEncoder):
         surrogate_temperature: float | None = 0.1,
         ln_eps: float = 1e-10,
         eval_precision: str = "float64",
+        chiral: bool = False,
     ):
         super().__init__()
         if lift not in LIFTS:
@@ -102,7 +108,7 @@ class EquivDP3Encoder(PointCloudEncoder):
             blocks.append(VNBlock(c_in, c, **gate_cfg))
             c_in = c
         self.blocks = nn.Sequential(*blocks)
-        self.std_feature = VNStdFeature(c_in, frame_widths, **gate_cfg)
+        self.std_feature = VNStdFeature(c_in, frame_widths, chiral=chiral, **gate_cfg)
         d_inv = self.std_feature.out_features
         self.norm_in = nn.LayerNorm(d_inv, eps=ln_eps) if layernorm else nn.Identity()
         self.proj = nn.Linear(d_inv, latent_dim)
@@ -120,3 +126,12 @@ class EquivDP3Encoder(PointCloudEncoder):
         v = vn_max_pool(self.blocks(v))  # (B, 3, C)
         inv = self.std_feature(v).to(points.dtype)  # (B, 3C), rotation invariant, degree 2
         return self.norm_out(self.proj(self.norm_in(inv)))
+
+
+@register("equivdp3_chiral")
+class ChiralEquivDP3Encoder(EquivDP3Encoder):
+    """EquivDP3 with the chiral frame (``chiral=True``), beyond the paper: rotation,
+    translation, scale and permutation invariant, but a scene and its mirror image differ."""
+
+    def __init__(self, **cfg):
+        super().__init__(**{"chiral": True, **cfg})

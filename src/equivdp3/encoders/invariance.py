@@ -37,11 +37,13 @@ ALL_ROWS: tuple[tuple[str, str, dict], ...] = (
     *DEFAULT_ROWS[:3],
     ("DGCNN", "dgcnn", {}),
     ("PCT", "pct", {}),
+    ("EquivDP3, chiral", "equivdp3_chiral", {}),
     DEFAULT_ROWS[3],
 )
 
 PAPER_PARAMETERS = {
     **PAPER_ENCODER_PARAMETERS,
+    "equivdp3_chiral": PAPER_ENCODER_PARAMETERS["equivdp3"],  # one frame vector fewer to learn
     "blind": PAPER_ENCODER_PARAMETERS["equivdp3"],  # the paper's blind keeps EquivDP3's encoder
     "proprio": 0,
 }

@@ -212,9 +212,22 @@ class VNStdFeature(nn.Module):
     (column k is e_k).
     The output is every channel projected on the frame, s_{c,k} = v_c . e_k, flattened to
     (B, 3C). Under a rotation both v_c and e_k rotate, so s is invariant; under a scale s both
-    are degree 1, so the scalars are degree-2 homogeneous."""
+    are degree 1, so the scalars are degree-2 homogeneous.
 
-    def __init__(self, channels: int, frame_widths: tuple[int, ...] = (64, 32), **gate_cfg):
+    Every VN operation commutes with any orthogonal map, reflections included, so these
+    scalars are also mirror invariant: a scene and its mirror image give one latent.
+    ``chiral=True`` learns e_1, e_2 and sets e_3 = (e_1 x e_2) / (|e_1| + |e_2|), which a
+    rotation carries along (degree 1, as the others) and a reflection flips: the scalars on
+    e_3 change sign in a mirror, so left and right layouts differ while rotation,
+    translation and scale invariance hold exactly."""
+
+    def __init__(
+        self,
+        channels: int,
+        frame_widths: tuple[int, ...] = (64, 32),
+        chiral: bool = False,
+        **gate_cfg,
+    ):
         super().__init__()
         blocks: list[nn.Module] = []
         c_in = channels
@@ -222,12 +235,19 @@ class VNStdFeature(nn.Module):
             blocks.append(VNBlock(c_in, c, **gate_cfg))
             c_in = c
         self.frame_net = nn.Sequential(*blocks)
-        self.to_frame = VNLinear(c_in, 3)
+        self.chiral = chiral
+        self.to_frame = VNLinear(c_in, 2 if chiral else 3)
         self.out_features = 3 * channels
 
     def frame(self, v: torch.Tensor) -> torch.Tensor:
         """The learned equivariant frame E (B, 3, 3): column k is e_k."""
-        return self.to_frame(self.frame_net(v))
+        e = self.to_frame(self.frame_net(v))
+        if not self.chiral:
+            return e
+        e1, e2 = e[..., 0], e[..., 1]
+        size = e1.norm(dim=1, keepdim=True) + e2.norm(dim=1, keepdim=True)
+        e3 = torch.linalg.cross(e1, e2, dim=1) / size.clamp_min(torch.finfo(e.dtype).tiny)
+        return torch.stack([e1, e2, e3], dim=-1)
 
     def forward(self, v: torch.Tensor) -> torch.Tensor:
         e = self.frame(v)  # (B, 3, 3)
