@@ -103,6 +103,7 @@ PAPER_TASKS = tuple(name for name, t in TASK_SPECS.items() if t.paper)
 CONDITIONS = ("id", "ood", "camera")
 # ``equivdp3_chiral`` (beyond the paper): EquivDP3 that tells a scene from its mirror image
 SIGHTED_ENCODERS = ("equivdp3", "equivdp3_chiral", "pointnet", "pointnet_aug", "dgcnn", "pct")
+PAPER_SIGHTED_ENCODERS = tuple(e for e in SIGHTED_ENCODERS if e != "equivdp3_chiral")
 # controls whose latent does not depend on the cloud: ``blind`` is the paper's (EquivDP3's
 # architecture fed a zeroed cloud), ``proprio`` has no cloud latent at all (width 0)
 CLOUDLESS_ENCODERS = ("blind", "proprio")

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from equivdp3.spec import SIGHTED_ENCODERS
+from equivdp3.spec import PAPER_SIGHTED_ENCODERS
 from equivdp3.sweep.exceptions import GridError
 from equivdp3.sweep.grid import load_grid
 from equivdp3.sweep.plan import plan
@@ -28,7 +28,7 @@ def test_builtin_grids_have_blind_on_task1_and_camera_everywhere(name):
 
 def test_paper_grid_is_the_papers_with_three_low_data_seeds():
     grid = load_grid("paper")
-    assert grid.encoders == [*SIGHTED_ENCODERS, "blind"]  # the paper's six
+    assert grid.encoders == [*PAPER_SIGHTED_ENCODERS, "blind"]  # the paper's six
     assert grid.budgets == [5, 10, 50, 100]
     assert grid.episodes == 100 and grid.preset == "paper"
     assert grid.seeds_for(5) == grid.seeds_for(10) == [42, 43, 44]
