@@ -9,7 +9,9 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
+from points import fault_seeds
 
 from equivdp3.eval import EvalConfig, RecordMismatch, evaluate, is_complete
 from equivdp3.io import read_jsonl
@@ -45,8 +47,15 @@ def _untimed(records):
     )
 
 
-def test_kill_resume_matches_uninterrupted_and_foreign_logs_are_refused(policies, tmp_path):
+@pytest.mark.parametrize("seed", fault_seeds([0]))
+def test_kill_resume_matches_uninterrupted_and_foreign_logs_are_refused(policies, tmp_path, seed):
+    """Seed 0: SIGKILL once the first record is logged. Other seeds (tests/points.py): SIGKILL
+    or SIGINT after 1-2 records plus up to 0.2 s, mid-episode or inside an append."""
     policy, other = policies
+    rng = np.random.default_rng(seed)
+    sig = signal.SIGINT if seed % 2 else signal.SIGKILL
+    wait_records = 1 if seed == 0 else int(rng.integers(1, 3))
+    delay = 0.0 if seed == 0 else float(rng.uniform(0.0, 0.2))
     # uninterrupted reference, on two worker processes
     ref_info = evaluate(_cfg(policy, tmp_path / "ref", workers=2, video=1))
     ref = read_jsonl(tmp_path / "ref" / "episodes.jsonl")
@@ -66,11 +75,12 @@ def test_kill_resume_matches_uninterrupted_and_foreign_logs_are_refused(policies
     log = out / "episodes.jsonl"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
-        if log.exists() and len(read_jsonl(log)) >= 1:
+        if log.exists() and len(read_jsonl(log)) >= wait_records:
             break
         time.sleep(0.05)
+    time.sleep(delay)
     assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
-    os.kill(proc.pid, signal.SIGKILL)  # the parent only: its two workers are orphaned
+    os.kill(proc.pid, sig)  # the parent only: under SIGKILL its two workers are orphaned
     proc.wait()
     partial = read_jsonl(log)
     time.sleep(3.0)

@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 import pytest
+from points import fault_seeds
 
 from equivdp3.data import ReplayDataset, validate
 from equivdp3.mimicgen.annotation import subtasks_for
@@ -125,9 +126,15 @@ def test_failed_attempts_are_not_kept(sources_path, tmp_path):
     ]
 
 
-def test_resume_after_kill_gives_the_same_dataset(sources_path, reference, tmp_path):
+@pytest.mark.parametrize("seed", fault_seeds([0]))
+def test_resume_after_kill_gives_the_same_dataset(sources_path, reference, tmp_path, seed):
     """Kill a real `equivdp3 generate` after its first episode, resume it with two workers:
-    the store equals the uninterrupted one-process run (no duplicates, same order)."""
+    the store equals the uninterrupted one-process run (no duplicates, same order). Seed 0:
+    SIGKILL at once; other seeds (tests/points.py): SIGKILL or SIGINT up to 1 s into the
+    second episode's attempt."""
+    rng = np.random.default_rng(seed)
+    sig = signal.SIGINT if seed % 2 else signal.SIGKILL
+    delay = 0.0 if seed == 0 else float(rng.uniform(0.0, 1.0))
     out = tmp_path / "killed.zarr"
     cmd = [
         sys.executable, "-m", "equivdp3.cli", "generate", "--task", TASK,
@@ -146,10 +153,11 @@ def test_resume_after_kill_gives_the_same_dataset(sources_path, reference, tmp_p
             time.sleep(0.05)
         assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
         assert reached, "the generation wrote no episode within the deadline"
-        os.kill(proc.pid, signal.SIGKILL)
+        time.sleep(delay)
+        os.kill(proc.pid, sig)
     finally:
         proc.wait()
-    assert proc.returncode == -signal.SIGKILL
+    assert proc.returncode != 0
     assert ReplayDataset.open(out).n_episodes == 1
     with pytest.raises(MimicGenError, match="already exists"):
         generate(GenerateConfig(TASK, sources_path, out, n=2, progress=False))

@@ -1,8 +1,9 @@
 """Where the fault suite strikes: fixed seeds in CI, fresh random ones on demand.
 
-    EQUIVDP3_FAULT_SEEDS=random:20 pytest tests/faults   # 20 random points per kill test
-    EQUIVDP3_FAULT_SEEDS=1234,98 pytest tests/faults     # replay the points a run printed
+    EQUIVDP3_FAULT_SEEDS=random:20 pytest tests/faults tests/eval tests/mimicgen -k kill
+    EQUIVDP3_FAULT_SEEDS=1234,98 pytest ...    # replay the points a run printed
 
+Used by the kill tests of training, the sweep (tests/faults), evaluation and generation.
 Each seed is in its test's id, so a failing random point can be replayed alone.
 """
 
