@@ -11,10 +11,10 @@ import time
 
 import numpy as np
 import pytest
-from points import fault_seeds
 
 from equivdp3.eval import EvalConfig, RecordMismatch, evaluate, is_complete
 from equivdp3.io import read_jsonl
+from points import fault_seeds
 
 TIMING = ("chunk_latency_ms", "stalls")
 EPISODES, MAX_STEPS = 6, 32  # enough episodes that a kill after the first record lands mid-run

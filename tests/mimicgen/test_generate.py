@@ -11,7 +11,6 @@ import time
 
 import numpy as np
 import pytest
-from points import fault_seeds
 
 from equivdp3.data import ReplayDataset, validate
 from equivdp3.mimicgen.annotation import subtasks_for
@@ -21,6 +20,7 @@ from equivdp3.mimicgen.exceptions import MimicGenError
 from equivdp3.mimicgen.generate import generate
 from equivdp3.mimicgen.sources import load_sources, make_sources
 from equivdp3.train.windows import WindowDataset
+from points import fault_seeds
 
 TASK = "pick_place"
 
