@@ -124,9 +124,8 @@ def test_std_feature_is_invariant_and_quadratic_in_scale(gen):
 MIRROR = torch.diag(torch.tensor([1.0, -1.0, 1.0], dtype=torch.float64))
 
 
-@pytest.mark.parametrize("chiral", [False, True])
-def test_std_feature_keeps_rotation_and_scale_invariance_either_way(gen, chiral):
-    std = seeded(VNStdFeature, 16, (8, 4), chiral=chiral)
+def test_chiral_std_feature_keeps_rotation_and_scale_invariance(gen):
+    std = seeded(VNStdFeature, 16, (8, 4), chiral=True)
     v, rot = features(16, gen, points=False), rotations(gen)
     out = std(v)
     assert out.shape == (B, 48)
