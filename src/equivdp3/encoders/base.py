@@ -8,6 +8,16 @@ from torch import nn
 from equivdp3.encoders.exceptions import InvalidPointCloud
 
 
+def point_mlp(widths: tuple[int, ...], in_features: int = 3) -> nn.Sequential:
+    """The per-point Linear -> LayerNorm -> ReLU stack of PointNet (DP3's, no BatchNorm) and
+    of PCT's embedding, at the given widths."""
+    layers: list[nn.Module] = []
+    for width in widths:
+        layers += [nn.Linear(in_features, width), nn.LayerNorm(width), nn.ReLU()]
+        in_features = width
+    return nn.Sequential(*layers)
+
+
 def check_points(points: torch.Tensor, module: nn.Module) -> None:
     """Raise InvalidPointCloud for anything an encoder cannot turn into a finite latent."""
     if not isinstance(points, torch.Tensor):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from equivdp3.encoders.base import PointCloudEncoder
+from equivdp3.encoders.base import PointCloudEncoder, point_mlp
 from equivdp3.encoders.registry import register
 
 
@@ -53,12 +53,8 @@ class PCTEncoder(PointCloudEncoder):
     ):
         super().__init__()
         self.latent_dim = latent_dim
-        layers: list[nn.Module] = []
-        c_in = 3
-        for c in embed_widths:
-            layers += [nn.Linear(c_in, c), nn.LayerNorm(c), nn.ReLU()]
-            c_in = c
-        self.embed = nn.Sequential(*layers)
+        self.embed = point_mlp(embed_widths)
+        c_in = (3, *embed_widths)[-1]
         self.attention = nn.ModuleList(OffsetAttention(c_in, qk_dim) for _ in range(num_layers))
         self.fuse = nn.Sequential(
             nn.Linear(num_layers * c_in, fuse_dim), nn.LayerNorm(fuse_dim), nn.ReLU()

@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from equivdp3.encoders.base import PointCloudEncoder
+from equivdp3.encoders.base import PointCloudEncoder, point_mlp
 from equivdp3.encoders.exceptions import InvalidPointCloud
 from equivdp3.encoders.registry import register
 
@@ -19,13 +19,8 @@ class PointNetEncoder(PointCloudEncoder):
     def __init__(self, latent_dim: int = 128, widths: tuple[int, ...] = (64, 128, 256)):
         super().__init__()
         self.latent_dim = latent_dim
-        layers: list[nn.Module] = []
-        c_in = 3
-        for c in widths:
-            layers += [nn.Linear(c_in, c), nn.LayerNorm(c), nn.ReLU()]
-            c_in = c
-        self.mlp = nn.Sequential(*layers)
-        self.head = nn.Sequential(nn.Linear(c_in, latent_dim), nn.LayerNorm(latent_dim))
+        self.mlp = point_mlp(widths)
+        self.head = nn.Sequential(nn.Linear((3, *widths)[-1], latent_dim), nn.LayerNorm(latent_dim))
 
     def encode(self, points: torch.Tensor) -> torch.Tensor:
         return self.head(self.mlp(points).amax(dim=1))
