@@ -10,6 +10,7 @@ Each seed is in its test's id, so a failing random point can be replayed alone.
 from __future__ import annotations
 
 import os
+import signal
 
 import numpy as np
 
@@ -23,3 +24,9 @@ def fault_seeds(default: list[int]) -> list[int]:
         n = int(spec.removeprefix("random:"))
         return [int(s) for s in np.random.default_rng().integers(0, 2**31, n)]
     return [int(s) for s in spec.split(",")]
+
+
+def kill_signal(seed: int) -> signal.Signals:
+    """The signal a kill test sends at ``seed``: Ctrl-C (SIGINT) for odd seeds, a hard kill
+    (SIGKILL) for even ones, so CI's seed 0 is always the hard kill."""
+    return signal.SIGINT if seed % 2 else signal.SIGKILL

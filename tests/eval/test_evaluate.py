@@ -4,7 +4,6 @@ determinism across workers, resume after a real kill, refusal of foreign logs.""
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -14,7 +13,7 @@ import pytest
 
 from equivdp3.eval import EvalConfig, RecordMismatch, evaluate, is_complete
 from equivdp3.io import read_jsonl
-from points import fault_seeds
+from points import fault_seeds, kill_signal
 
 TIMING = ("chunk_latency_ms", "stalls")
 EPISODES, MAX_STEPS = 6, 32  # enough episodes that a kill after the first record lands mid-run
@@ -53,7 +52,7 @@ def test_kill_resume_matches_uninterrupted_and_foreign_logs_are_refused(policies
     or SIGINT after 1-2 records plus up to 0.2 s, mid-episode or inside an append."""
     policy, other = policies
     rng = np.random.default_rng(seed)
-    sig = signal.SIGINT if seed % 2 else signal.SIGKILL
+    sig = kill_signal(seed)
     wait_records = 1 if seed == 0 else int(rng.integers(1, 3))
     delay = 0.0 if seed == 0 else float(rng.uniform(0.0, 0.2))
     # uninterrupted reference, on two worker processes

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
 import textwrap
@@ -14,7 +13,6 @@ import time
 
 import numpy as np
 import pytest
-from points import fault_seeds
 from safetensors.torch import load_file
 from training_setup import FIELDS, TINY
 
@@ -22,6 +20,7 @@ from equivdp3.io import exclusive_lock
 from equivdp3.policy import DP3Planner
 from equivdp3.policy.exceptions import CheckpointMismatch
 from equivdp3.train import CheckpointCorrupt, RunLocked, make_config, train
+from points import fault_seeds, kill_signal
 
 
 def _start_training(dataset, out):
@@ -48,7 +47,7 @@ def test_killed_training_resumes_to_the_uninterrupted_weights(
     dataset, uninterrupted, tmp_path, seed
 ):
     out = tmp_path / "run"
-    sig = signal.SIGINT if seed % 2 else signal.SIGKILL  # Ctrl-C, or a hard kill
+    sig = kill_signal(seed)
     rng = np.random.default_rng(seed)
     wait_epochs = int(rng.integers(1, 4))  # kill after 1-3 epochs, somewhere in the next
     child = _start_training(dataset, out)

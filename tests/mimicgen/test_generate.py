@@ -4,7 +4,6 @@ resume after a real kill, worker-count independence, determinism."""
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -20,7 +19,7 @@ from equivdp3.mimicgen.exceptions import MimicGenError
 from equivdp3.mimicgen.generate import generate
 from equivdp3.mimicgen.sources import load_sources, make_sources
 from equivdp3.train.windows import WindowDataset
-from points import fault_seeds
+from points import fault_seeds, kill_signal
 
 TASK = "pick_place"
 
@@ -133,7 +132,7 @@ def test_resume_after_kill_gives_the_same_dataset(sources_path, reference, tmp_p
     SIGKILL at once; other seeds (tests/points.py): SIGKILL or SIGINT up to 1 s into the
     second episode's attempt."""
     rng = np.random.default_rng(seed)
-    sig = signal.SIGINT if seed % 2 else signal.SIGKILL
+    sig = kill_signal(seed)
     delay = 0.0 if seed == 0 else float(rng.uniform(0.0, 1.0))
     out = tmp_path / "killed.zarr"
     cmd = [
