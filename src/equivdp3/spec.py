@@ -21,6 +21,9 @@ PHYSICS_DT = 0.005
 SUBSTEPS = 4
 
 
+BASE_COMMANDS = ("velocity", "stance")
+
+
 @dataclass(frozen=True)
 class TaskSpec:
     """Everything the layers need to know about a task, registered once (``TASK_SPECS``).
@@ -30,6 +33,9 @@ class TaskSpec:
     ``family``: the task the variant re-uses the subtask annotation and expert of.
     ``sources`` / ``episodes``: its dataset recipe (expert sources, MimicGen episodes; the
     paper's sizes for its tasks).
+    ``base_command``: what command entries 16-18 are: ``"velocity"`` (vx, vy, wz for the
+    locomotion policy, the paper's) or ``"stance"`` (a pelvis goal x, y, yaw in the world,
+    walked to by ``robot.stance.StanceTracker`` in the low level; ``Command.BASE_GOAL``).
     """
 
     name: str
@@ -42,6 +48,11 @@ class TaskSpec:
     sources: int
     episodes: int
     paper: bool = False  # one of the paper's two tasks (not a variant beyond it)
+    base_command: str = "velocity"
+
+    def __post_init__(self) -> None:
+        if self.base_command not in BASE_COMMANDS:
+            raise ValueError(f"TaskSpec.base_command must be one of {BASE_COMMANDS}")
 
 
 _PICK_PLACE = "equivdp3.sim.tasks.pick_place"
@@ -95,6 +106,18 @@ TASK_SPECS: dict[str, TaskSpec] = {
             sources=6,  # both layouts among them (seeds 0-5: 4 paper, 2 mirrored)
             episodes=360,
         ),
+        TaskSpec(
+            "loco_manip_stance",
+            "Task 1 stance",
+            "Task 1 stance (loco-manipulation, pelvis-goal commands)",
+            ("sg1", "sg2", "sg3", "sg4"),
+            "equivdp3.sim.tasks.loco_manip:make_loco_manip_stance",
+            "equivdp3.experts.loco_manip:LocoManipExpert",
+            family="loco_manip",
+            sources=1,
+            episodes=200,
+            base_command="stance",
+        ),
     )
 }
 # the one list of names every layer validates against
@@ -131,6 +154,9 @@ class Command:
     LEFT_WRIST = slice(2, 9)
     RIGHT_WRIST = slice(9, 16)
     BASE_VEL = slice(16, 19)  # vx, vy (m/s, body frame), wz (rad/s)
+    # the same entries on a task whose ``base_command`` is "stance": the pelvis goal x, y
+    # (metres) and yaw (rad) in the world frame
+    BASE_GOAL = BASE_VEL
     BASE_HEIGHT = slice(19, 20)  # metres; accepted and recorded
     TORSO_RPY = slice(20, 23)  # waist roll, pitch, yaw (rad)
     # the opt-in stand deadband (TrainConfig.stand_deadband): a learned planner's base

@@ -61,8 +61,6 @@ def test_bad_configs_and_env_are_named():
     with pytest.raises(ExpertError):
         LocoManipExpertConfig(stance_grasp=0.5, stance_far=0.45)
     with pytest.raises(ExpertError):
-        LocoManipExpertConfig(tolerance=(0.1, 0.05), settled=(0.06, 0.08))
-    with pytest.raises(ExpertError):
         Navigate("x", "approach", "bin", planar_T(0, 0, 0), moved="hands")
     env = _FakeEnv({})
     env.task = "pick_place"
@@ -71,13 +69,14 @@ def test_bad_configs_and_env_are_named():
 
 
 @pytest.mark.slow
-def test_expert_completes_an_episode():
+@pytest.mark.parametrize("task", ["loco_manip", "loco_manip_stance"])
+def test_expert_completes_an_episode(task):
     pytest.importorskip("mujoco")
     import equivdp3.sim as sim
     from equivdp3 import experts
 
-    env = sim.make("loco_manip", condition="id")
-    expert = experts.make("loco_manip", env)
+    env = sim.make(task, condition="id")
+    expert = experts.make(task, env)
     obs, info = env.reset(seed=0, capture_cloud=False)
     expert.reset()
     for _ in range(env.max_steps):

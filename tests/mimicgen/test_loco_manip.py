@@ -1,5 +1,6 @@
 """Task 1 (walking): stance re-targeting reproduces the source's stances in its own scene, and
-generated attempts (new scenes) walk, grasp, carry and place."""
+generated attempts (new scenes) walk, grasp, carry and place, with velocity commands and with
+stance commands (``loco_manip_stance``)."""
 
 from __future__ import annotations
 
@@ -13,26 +14,29 @@ from equivdp3.mimicgen.config import EpisodeConfig
 from equivdp3.mimicgen.episode import AttemptRunner
 from equivdp3.mimicgen.navigation import StanceWalker
 from equivdp3.mimicgen.sources import source_from_rollout
-from equivdp3.spec import State
+from equivdp3.spec import Command, State
 
-TASK = "loco_manip"
+
+@pytest.fixture(scope="module", params=["loco_manip", "loco_manip_stance"])
+def task(request):
+    return request.param
 
 
 @pytest.fixture(scope="module")
-def env():
+def env(task):
     from equivdp3 import sim
 
-    return sim.make(TASK)
+    return sim.make(task)
 
 
 @pytest.fixture(scope="module")
-def source(env):
+def source(env, task):
     """One expert episode recorded in memory (clouds are not needed for re-targeting)."""
     from equivdp3 import experts
     from equivdp3.sim.record import rollout
 
-    result = rollout(env, experts.make(TASK, env), seed=0, cloud_every=10**9)
-    return source_from_rollout("expert#0", result, TASK)
+    result = rollout(env, experts.make(task, env), seed=0, cloud_every=10**9)
+    return source_from_rollout("expert#0", result, task)
 
 
 def _wrap(a):
@@ -59,9 +63,9 @@ def test_stance_goals_in_the_source_scene_are_the_source_stances(source, env):
     )
 
 
-def test_attempts_in_the_source_scene_and_a_new_scene_succeed(source, env):
+def test_attempts_in_the_source_scene_and_a_new_scene_succeed(source, env, task):
     config = EpisodeConfig(noise=0.0, interpolation_steps=0, tail_steps=60)
-    runner = AttemptRunner(env, [source], subtasks_for(TASK), config)
+    runner = AttemptRunner(env, [source], subtasks_for(task), config)
     same = runner.execute(source.meta["seed"], np.random.default_rng(0))
     assert same.success, same.failure_reason
     ready = source.span("ready")
@@ -80,9 +84,17 @@ def test_attempts_in_the_source_scene_and_a_new_scene_succeed(source, env):
     assert abs(_wrap(pose[2] - src_stance[2])) < 0.2
     assert reached[State.BASE_POS][2] > 0.6  # standing
 
-    new = AttemptRunner(env, [source], subtasks_for(TASK), seed=0).run(0)
+    new = AttemptRunner(env, [source], subtasks_for(task), seed=0).run(0)
     assert new.env_meta["box_start"] != same.env_meta["box_start"]
     assert new.success, new.failure_reason
-    assert [s["name"] for s in new.subtasks] == [s.name for s in subtasks_for(TASK)]
+    assert [s["name"] for s in new.subtasks] == [s.name for s in subtasks_for(task)]
     assert set(new.env_subgoals) == {"sg1", "sg2", "sg3", "sg4"}
     assert all(v is not None for v in new.env_subgoals.values())
+    if task == "loco_manip_stance":  # the base entries are goals of the new scene, held
+        # while the hands work: the grasp's goal is the walk's last one
+        grasp = next(s for s in new.subtasks if s["name"] == "grasp")
+        goals = new.commands[grasp["start"] : grasp["stop"], Command.BASE_GOAL]
+        walked = new.commands[grasp["start"] - 1, Command.BASE_GOAL]
+        np.testing.assert_array_equal(goals, np.broadcast_to(walked, goals.shape))
+        pose = planar(rt.world_T_pelvis_from_state(new.states[grasp["start"]][None]))[0]
+        assert np.hypot(*(pose[:2] - walked[:2])) < 0.1

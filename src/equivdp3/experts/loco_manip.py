@@ -18,13 +18,11 @@ plus navigation segments:
               release   box_upright  palms 8 cm outside the faces and 6 cm back: it drops in
 
 A navigation segment's goal is a planar pose in an object frame, so re-targeting it to a
-transformed pre-grasp stance is the same composition as for wrist targets. Navigation is
-closed-loop on the privileged pelvis pose (the policy under-shoots turns by about 10 % and
-forward speed by about 20 %, docs/reference.md, "Carrying while walking"): far from the goal it
-turns to the bearing (holding the spot where the turn began: turning in place, the gait
-drifts) and walks forward, near it it corrects x, y and heading together, and inside the
-tolerance it commands zero (the gait clock stops and the pelvis stops swaying) and checks the
-pose again once standing. Hands stay open (entries 0-1 = 0), as in the paper's Task 1.
+transformed pre-grasp stance is the same composition as for wrist targets. The walk to it is
+closed-loop on the privileged pelvis pose (``robot.stance``). On ``loco_manip`` the expert
+commands that law's (vx, vy, wz), zero while the hands work; on ``loco_manip_stance`` it
+commands the goal itself, held while the hands work, and the env's ``StanceTracker`` walks
+it. Hands stay open (entries 0-1 = 0), as in the paper's Task 1.
 
 Policy contract (docs/architecture.md) through ``SegmentExpert``; closed-loop, one command per
 step by default; reads ``env.privileged()``.
@@ -32,7 +30,7 @@ step by default; reads ``env.privileged()``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
@@ -40,7 +38,8 @@ import numpy as np
 from equivdp3 import geometry as tf
 from equivdp3.experts.exceptions import ExpertError
 from equivdp3.experts.segments import Segment, SegmentExpert, make_command
-from equivdp3.spec import Command
+from equivdp3.robot.stance import StanceConfig, StanceController, far_apart
+from equivdp3.spec import TASK_SPECS, Command
 
 HAND_RADIUS = 0.05  # the hand collision capsule
 CAPSULE_AHEAD = 0.075  # capsule centre ahead of the wrist link origin along its x axis
@@ -79,7 +78,7 @@ class Navigate:
 
 @dataclass(frozen=True)
 class LocoManipExpertConfig:
-    """Grasp geometry, navigation gains and tolerances (metres, radians, control steps)."""
+    """Grasp geometry (metres) and the walking law (``robot.stance``)."""
 
     pre: float = 0.04  # palms this far outside the box faces before squeezing
     # squeeze targets this far inside the faces (~25 N; docs/reference.md, "Palm friction grasp")
@@ -96,30 +95,11 @@ class LocoManipExpertConfig:
     open: float = 0.08
     withdraw: float = 0.06  # the palms also move back on release: an arm at its reach limit
     # cannot open sideways and would drag the box over the rim
-    far_distance: float = 0.35  # beyond this, turn to the bearing and walk forward
-    gain_far: float = 0.6  # vx = min(v_max, gain_far * distance): slow before the near zone
-    gain_xy: tuple[float, float] = (1.0, 1.0)
-    gain_yaw: float = 1.2
-    gain_bearing: float = 1.5
-    max_turn_rate: float = 0.8
-    near_speed: tuple[float, float, float] = (0.18, 0.2, 0.5)
-    min_speed: tuple[float, float, float] = (0.06, 0.06, 0.12)  # smaller commands barely move
-    backward_gain: float = 2.0  # backwards the policy tracks about 25 % of vx: push harder
-    tolerance: tuple[float, float] = (0.07, 0.06)  # stop walking inside (m, rad): the gait
-    # runs on for about 0.5 s after a stop command, so it stops short and re-checks standing
-    settled: tuple[float, float] = (0.07, 0.08)  # accept once standing inside (m, rad)
-    settle_steps: int = 12
+    stance: StanceConfig = field(default_factory=StanceConfig)
 
     def __post_init__(self) -> None:
-        for name in ("tolerance", "settled", "gain_xy", "near_speed", "min_speed", "backward_gain"):
-            if min(np.atleast_1d(getattr(self, name))) <= 0:
-                raise ExpertError(f"LocoManipExpertConfig.{name} must be positive")
-        if self.settled[0] < self.tolerance[0] or self.settled[1] < self.tolerance[1]:
-            raise ExpertError("LocoManipExpertConfig: settled must be >= tolerance (both axes)")
         if not 0 < self.stance_grasp < self.stance_far:
             raise ExpertError("LocoManipExpertConfig: need 0 < stance_grasp < stance_far")
-        if self.settle_steps < 1:
-            raise ExpertError("LocoManipExpertConfig.settle_steps must be >= 1")
 
 
 def _wrists(x: float, half_gap: float, z: float) -> tuple[np.ndarray, np.ndarray]:
@@ -131,11 +111,12 @@ class LocoManipExpert(SegmentExpert):
     """``experts.make("loco_manip", env)``: wrist segments (``Segment``) and ``Navigate``."""
 
     def __init__(self, env, config: LocoManipExpertConfig | None = None, n_action_steps: int = 1):
-        if getattr(env, "task", None) != "loco_manip":
-            raise ExpertError(
-                f"LocoManipExpert drives the loco_manip env, got task {getattr(env, 'task', None)!r}"
-            )
+        task = getattr(env, "task", None)
+        if task not in TASK_SPECS or TASK_SPECS[task].family != "loco_manip":
+            raise ExpertError(f"LocoManipExpert drives the loco_manip envs, got task {task!r}")
         self.config = config or LocoManipExpertConfig()
+        # the command's base entries: (vx, vy, wz), or the pelvis goal (``robot.stance``)
+        self.stance_commands = TASK_SPECS[env.task].base_command == "stance"
         super().__init__(env, n_action_steps=n_action_steps)
 
     def plan(self, privileged: dict[str, Any]) -> list:
@@ -181,21 +162,24 @@ class LocoManipExpert(SegmentExpert):
     def reset(self) -> None:
         super().reset()
         self._nav_steps = 0
-        self._standing = 0
         self._frozen_T: np.ndarray | None = None
-        self._stance_offset: np.ndarray | None = None
-        self._turn_anchor: np.ndarray | None = None
+        self._walk = StanceController(self.config.stance)
+        self._base_goal: np.ndarray | None = None  # stance commands: the goal held now
 
     def _next_command(self) -> np.ndarray:
         priv = getattr(self, "_chunk_priv", None) or self.env.privileged()
         if self.segments is None:
             self.segments = self.plan(priv)
+            self._base_goal = tf.planar(priv["world_T_pelvis"])  # stand where it starts
         if self.done or not isinstance(self.segments[self._seg], Navigate):
-            return super()._next_command()
+            cmd = super()._next_command()
+            if self.stance_commands:
+                cmd[Command.BASE_VEL] = self._base_goal
+            return cmd
         seg = self.segments[self._seg]
         if self._nav_steps == 0:
             self._begin_navigation(seg, priv)
-        base_vel, finished = self._navigate(seg, priv)
+        base, finished = self._navigate(seg, priv)
         self._nav_steps += 1
         self._t += 1
         left, right = self._current_targets(priv)
@@ -203,13 +187,13 @@ class LocoManipExpert(SegmentExpert):
         if finished:
             self.segment_log.append((seg.name, seg.subtask, self._t - self._nav_steps + 1, self._t))
             self._seg += 1
-            self._nav_steps = self._standing = 0
+            self._nav_steps = 0
         cmd = make_command(left, right, OPEN, (0.0, 0.0, 0.0), self.base_height)
-        cmd[Command.BASE_VEL] = base_vel
+        cmd[Command.BASE_VEL] = base
         return cmd
 
     def _begin_navigation(self, seg: Navigate, priv) -> None:
-        self._turn_anchor = None
+        self._walk.new_goal()
         if seg.frame == "pelvis":
             self._frozen_T = tf.planar_T(*tf.planar(priv["world_T_pelvis"]))
 
@@ -226,61 +210,18 @@ class LocoManipExpert(SegmentExpert):
         return tf.planar(world_T_goal)
 
     def _navigate(self, seg: Navigate, priv) -> tuple[np.ndarray, bool]:
-        """(vx, vy, wz) towards the goal and whether the segment is finished.
-
-        Far (> far_distance): ``wz = k_b * bearing_error``, ``vx = min(v_max, k_f d) cos^4``
-        of the bearing error (turn first, then walk). Near: body-frame P control on x, y and
-        heading. Inside ``tolerance``: zero command, and after ``settle_steps`` standing the
-        pose is checked against ``settled`` (accept) or walking resumes.
-        """
-        c = self.config
+        """The base command and whether the segment is finished: (vx, vy, wz) from the
+        walking law, or with stance commands the goal itself, finished once the env's
+        ``StanceTracker`` reports it reached."""
         goal = self.goal_pose(seg, priv)
-        pose = tf.planar(priv["world_T_pelvis"])
-        heading = tf.rot_z(pose[2])[:2, :2]
-        if self._stance_offset is None:  # pelvis minus feet midpoint (pelvis frame), standing
-            self._stance_offset = heading.T @ (pose[:2] - priv["world_p_feet"][:2])
-        if not self._standing:  # the pelvis sways while stepping, the feet midpoint does not
-            pose[:2] = priv["world_p_feet"][:2] + heading @ self._stance_offset
-        delta = goal[:2] - pose[:2]
-        dist = float(np.hypot(*delta))
-        yaw_err = tf.wrap_angle(goal[2] - pose[2])
-        if self._nav_steps + 1 >= seg.max_steps:
+        out_of_steps = self._nav_steps + 1 >= seg.max_steps
+        if self.stance_commands:
+            self._base_goal = goal
+            reached = priv["base_goal_reached"]
+            done = reached is not None and not far_apart(goal, reached, self.config.stance)
+            return goal, out_of_steps or done
+        if out_of_steps:
             return np.zeros(3), True
-        tolerance, settled = c.tolerance, c.settled
-        if self._standing or (dist < tolerance[0] and abs(yaw_err) < tolerance[1]):
-            self._standing += 1
-            if self._standing >= c.settle_steps:
-                if dist < settled[0] and abs(yaw_err) < settled[1]:
-                    return np.zeros(3), True
-                self._standing = 0
-            return np.zeros(3), False
-        if dist > c.far_distance:
-            bearing_err = tf.wrap_angle(np.arctan2(delta[1], delta[0]) - pose[2])
-            wz = np.clip(c.gain_bearing * bearing_err, -c.max_turn_rate, c.max_turn_rate)
-            if np.cos(bearing_err) < 0.5:  # turning on the spot: the gait drifts (0.4 m over a
-                # 2 rad turn, into the shelf), so hold the spot where the turn began
-                if self._turn_anchor is None:
-                    self._turn_anchor = pose[:2].copy()
-                vx, vy, _ = self._p_control(
-                    np.append(heading.T @ (self._turn_anchor - pose[:2]), 0)
-                )
-                return np.array([vx, vy, wz]), False
-            self._turn_anchor = None
-            vx = min(seg.max_speed, c.gain_far * dist) * np.cos(bearing_err) ** 4
-            return np.array([vx, 0.0, wz]), False
-        self._turn_anchor = None
-        err = np.append(heading.T @ delta, yaw_err)  # body frame x, y and heading
-        vel = self._p_control(err)
-        # below about min_speed the gait steps in place: lift the axes still off target
-        off = np.abs(err) > 0.5 * np.array([tolerance[0], tolerance[0], tolerance[1]])
-        floor = np.array(c.min_speed) * [c.backward_gain if err[0] < 0 else 1.0, 1, 1]
-        vel = np.where(off, np.sign(vel) * np.maximum(np.abs(vel), floor), vel)
-        return vel, False
-
-    def _p_control(self, err: np.ndarray) -> np.ndarray:
-        """Body-frame (x, y, heading) error to a velocity command, clipped to ``near_speed``."""
-        c = self.config
-        back = c.backward_gain if err[0] < 0 else 1.0  # the policy walks backwards at ~25 %
-        vel = np.array([back * c.gain_xy[0], c.gain_xy[1], c.gain_yaw]) * err
-        lim = np.array(c.near_speed) * [back, 1, 1]
-        return np.clip(vel, -lim, lim)
+        return self._walk.velocity(
+            goal, priv["world_T_pelvis"], priv["world_p_feet"], seg.max_speed
+        )

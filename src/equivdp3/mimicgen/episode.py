@@ -193,8 +193,12 @@ class AttemptRunner:
             self._last_world = (left[t], right[t])
 
     def _command(self, template: np.ndarray, world_T_left, world_T_right) -> np.ndarray:
+        """The source's command with re-targeted wrists, holding the base as the episode
+        holds it now: the source's base entries are its own scene's (a stance goal in its
+        world; zero velocities otherwise, which holding reproduces)."""
         world_T_pelvis = self.env.privileged()["world_T_pelvis"]
         cmd = rt.wrists_in_pelvis(template, world_T_left, world_T_right, world_T_pelvis)
+        cmd[C.BASE_VEL] = self._last_command[C.BASE_VEL]
         self._last_command = cmd
         return cmd
 
@@ -225,12 +229,13 @@ class AttemptRunner:
         span = src.span(spec.name)
         world_T_obj_src = src.frame_pose(spec.frame, span.start)
         hold = self._last_command.copy()
-        hold[C.BASE_VEL] = 0.0
         for name, _start, stop in span.segments:
             if ex.done:
                 return
             nav = self._navigator.retargeted(name, spec.frame, src, world_T_obj_src, stop)
-            self._navigator.walk(ex, nav, hold, lambda cmd: self._noisy(cmd, rng, apply=True))
+            hold[C.BASE_VEL] = self._navigator.walk(
+                ex, nav, hold, lambda cmd: self._noisy(cmd, rng, apply=True)
+            )
         self._last_command = hold
         priv = self.env.privileged()
         last = rt.command_wrists_world(hold[None], priv["world_T_pelvis"][None])

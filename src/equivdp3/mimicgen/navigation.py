@@ -72,14 +72,18 @@ class StanceWalker(LocoManipExpert):
         )
         return replace(template, frame=frame, frame_T_goal=stance_goal(world_T_obj_src, moved_end))
 
-    def walk(self, execution, nav: Navigate, hold: np.ndarray, noisy) -> None:
+    def walk(self, execution, nav: Navigate, hold: np.ndarray, noisy) -> np.ndarray:
         """Step ``execution`` until ``nav``'s goal is reached (or its step limit): base
-        velocities from the controller, everything else from ``hold``, wrists with noise."""
+        entries from the controller (velocities, or the stance goal), everything else from
+        ``hold``, wrists with noise. Returns the base entries to hold afterwards: zero
+        velocity, or the goal reached."""
         self.reset()
         self._nav = nav
         self._goal = (hold[C.LEFT_WRIST].copy(), hold[C.RIGHT_WRIST].copy())
+        base = np.zeros(3)
         while not self.done and not execution.done:
-            velocity = self.select_action(execution.obs)[C.BASE_VEL]
+            base = self.select_action(execution.obs)[C.BASE_VEL]
             cmd = hold.copy()
-            cmd[C.BASE_VEL] = velocity
+            cmd[C.BASE_VEL] = base
             execution.step(noisy(cmd))
+        return np.zeros(3) if not self.stance_commands else base

@@ -35,7 +35,15 @@ from equivdp3.sim.camera import HEAD_CAMERA, CameraConfig, add_head_camera
 from equivdp3.sim.conditions import ConditionConfig, EpisodeConditions, sample_conditions
 from equivdp3.sim.exceptions import EpisodeNotStarted, InvalidConfig, SimError
 from equivdp3.sim.scene import MAIN_LIGHT, OVERVIEW_CAMERA, ContactConfig
-from equivdp3.spec import COMMAND_DIM, PHYSICS_DT, STATE_DIM, SUBSTEPS, Command, State
+from equivdp3.spec import (
+    COMMAND_DIM,
+    PHYSICS_DT,
+    STATE_DIM,
+    SUBSTEPS,
+    TASK_SPECS,
+    Command,
+    State,
+)
 
 C = Command
 
@@ -121,6 +129,12 @@ class G1Env:
 
     task: str = ""
     SUBGOALS: tuple[str, ...] = ()
+
+    @property
+    def base_command(self) -> str:
+        """What command entries 16-18 are on this task (``spec.TaskSpec.base_command``)."""
+        spec = TASK_SPECS.get(self.task)
+        return spec.base_command if spec is not None else "velocity"
 
     # ---- hooks for tasks ----------------------------------------------------------------
     def build_scene(self, spec) -> None:
@@ -301,15 +315,19 @@ class G1Env:
         cmd[C.HANDS] = np.clip(cmd[C.HANDS], 0.0, 1.0)
         for sl in (C.LEFT_WRIST_POS, C.RIGHT_WRIST_POS):
             cmd[sl] = np.clip(cmd[sl], self._wrist_low, self._wrist_high)
-        cmd[C.BASE_VEL] = np.clip(cmd[C.BASE_VEL], -self._vel_lim, self._vel_lim)
+        if self.base_command == "velocity":  # a stance goal is a pose, not clipped
+            cmd[C.BASE_VEL] = np.clip(cmd[C.BASE_VEL], -self._vel_lim, self._vel_lim)
         cmd[C.BASE_HEIGHT] = np.clip(cmd[C.BASE_HEIGHT], *self.config.base_height_range)
         cmd[C.TORSO_RPY] = np.clip(cmd[C.TORSO_RPY], -self._waist_lim, self._waist_lim)
         return cmd, int(np.count_nonzero(cmd != raw)), None
 
     def hold_command(self) -> np.ndarray:
-        """The command that holds the current pose: observed wrists, zero velocity, waist now."""
+        """The command that holds the current pose: observed wrists, zero velocity (or, with
+        stance commands, the pelvis's planar pose as its goal), waist now."""
         state = self.state()
         cmd = np.zeros(COMMAND_DIM)
+        if self.base_command == "stance":
+            cmd[C.BASE_GOAL] = tf.planar(_body_T(self.data, self._pelvis))
         cmd[C.LEFT_WRIST_POS] = state[State.LEFT_WRIST_POS]
         cmd[C.LEFT_WRIST_QUAT] = state[State.LEFT_WRIST_QUAT]
         cmd[C.RIGHT_WRIST_POS] = state[State.RIGHT_WRIST_POS]

@@ -32,12 +32,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from equivdp3 import geometry as tf
+from equivdp3.robot.stance import StanceTracker
 from equivdp3.sim import scene
 from equivdp3.sim.conditions import EpisodeConditions
 from equivdp3.sim.env import EnvConfig, TaskStatus
 from equivdp3.sim.exceptions import InvalidConfig
 from equivdp3.sim.tasks.box_bin import BoxInBinEnv, check_box_ranges, make_task_env
-from equivdp3.spec import TASK_SPECS
+from equivdp3.spec import TASK_SPECS, Command
 
 # The floor is in the cloud's crop only just above it: the bin's walls stay in view.
 _CAMERA = {"crop_min": (0.1, -0.6, -0.68), "crop_max": (1.2, 0.6, 0.8)}
@@ -110,6 +111,18 @@ class LocoManipEnv(BoxInBinEnv):
         self._box_start_z = c.shelf_height + c.box_size[2] / 2
         self._lifted = False
         self._feet = np.array([m.body(f"{side}_ankle_roll_link").id for side in ("left", "right")])
+        self._stance = StanceTracker() if self.base_command == "stance" else None
+
+    def _apply(self, cmd: np.ndarray) -> None:
+        if self._stance is not None:  # the low level walks to the commanded pelvis goal
+            d = self.data
+            world_T_pelvis = tf.make_T(d.xpos[self._pelvis], d.xmat[self._pelvis].reshape(3, 3))
+            feet = d.xpos[self._feet].mean(axis=0)
+            cmd = cmd.copy()
+            cmd[Command.BASE_VEL] = self._stance.velocity(
+                cmd[Command.BASE_GOAL], world_T_pelvis, feet
+            )
+        super()._apply(cmd)
 
     # ---- scene ----------------------------------------------------------------------------
     def build_scene(self, spec) -> None:
@@ -134,6 +147,8 @@ class LocoManipEnv(BoxInBinEnv):
         info = self._place_box(rng, conditions, self._box_start_z)
         stand_on_floor(self.model, self.data, self._base_qadr, c.robot_xy, c.robot_yaw)
         self._lifted = False
+        if self._stance is not None:
+            self._stance.reset()
         return info
 
     def evaluate(self) -> TaskStatus:
@@ -171,7 +186,24 @@ class LocoManipEnv(BoxInBinEnv):
             "base_height_command": self.leg_controller.base_height,
             # where the robot stands: the feet midpoint does not sway with the pelvis
             "world_p_feet": d.xpos[self._feet].mean(axis=0),
+            # stance commands: the goal the low level stands at, once it has reached it
+            "base_goal_reached": None if self._stance is None else self._stance.reached,
         }
+
+
+class LocoManipStanceEnv(LocoManipEnv):
+    """``equivdp3.sim.make("loco_manip_stance", condition=...)``: Task 1 whose command
+    entries 16-18 are a pelvis goal (x, y, yaw in the world), walked to by
+    ``robot.stance.StanceTracker`` every control step, instead of the locomotion policy's
+    velocities (beyond the paper: the planner states where to stand, as it states where the
+    wrists go, instead of integrating a walk open-loop)."""
+
+    task = "loco_manip_stance"
+
+
+def make_loco_manip_stance(condition: str = "id", **options) -> LocoManipStanceEnv:
+    """Factory for ``sim.make``: as ``make_loco_manip``, with stance commands."""
+    return make_task_env(LocoManipStanceEnv, LocoManipConfig, condition, options)
 
 
 def make_loco_manip(condition: str = "id", **options) -> LocoManipEnv:
