@@ -43,8 +43,15 @@ def _drive(tracker, base, goal, steps):
 def test_the_tracker_walks_to_a_goal_stands_there_and_walks_again_for_a_new_one():
     tracker, base = StanceTracker(), _Base()
     goal = np.array([0.3, 0.1, -0.2])
-    _drive(tracker, base, goal, 400)
-    assert tracker.reached is not None
+    arrivals = []
+    for _ in range(400):
+        base.step(tracker.velocity(goal, base.world_T_pelvis(), base.feet()))
+        arrivals.append((tracker.arrived is not None, tracker.reached is not None))
+    # it stops walking first (arrived), then settles (reached), and stays so
+    first_arrived = [a for a, _ in arrivals].index(True)
+    first_reached = [r for _, r in arrivals].index(True)
+    assert 0 < first_arrived < first_reached and all(a for a, _ in arrivals[first_reached:])
+    np.testing.assert_array_equal(tracker.arrived, tracker.reached)
     settled = tracker.law.config.settled
     assert np.hypot(*(base.pose[:2] - goal[:2])) < settled[0]
     assert abs(wrap_angle(base.pose[2] - goal[2])) < settled[1]

@@ -156,3 +156,33 @@ def test_bad_options_are_named():
         sim.make("loco_manip", no_such_option=1)
     with pytest.raises(InvalidConfig):
         sim.make("loco_manip", fixed_base=True)
+
+
+def test_stance_commands_hold_and_walk_to_a_pelvis_goal():
+    """``loco_manip_stance``: the hold command's base entries are the pelvis's pose; a goal is
+    a pose, not a velocity (not clipped), and the low level walks there and stands."""
+    env = sim.make("loco_manip_stance", condition="id")
+    try:
+        env.reset(seed=0, capture_cloud=False)
+        hold = env.hold_command()
+        start = tf.planar(env.privileged()["world_T_pelvis"])
+        np.testing.assert_allclose(hold[Command.BASE_GOAL], start, atol=1e-12)
+        for _ in range(20):
+            _, _, _, _, info = env.step(hold, capture_cloud=False)
+        assert env._stance.reached is not None
+        assert np.hypot(*(tf.planar(env.privileged()["world_T_pelvis"])[:2] - start[:2])) < 0.02
+        goal = hold.copy()
+        goal[Command.BASE_GOAL] = start + [0.15, -0.10, -0.3]
+        for _ in range(400):
+            _, _, terminated, _, info = env.step(goal, capture_cloud=False)
+            assert info["clipped"] == 0 and not terminated
+        reached = env._stance.reached
+        np.testing.assert_array_equal(env.privileged()["base_goal_arrived"], reached)
+        np.testing.assert_allclose(reached, goal[Command.BASE_GOAL])
+        pose = tf.planar(env.privileged()["world_T_pelvis"])
+        # accepted inside ``settled`` (7 cm); the gait's last steps and sway add a few cm,
+        # as on the expert's walks (the mimicgen walk test allows the same)
+        assert np.hypot(*(pose[:2] - reached[:2])) < 0.15
+        assert abs(tf.wrap_angle(pose[2] - reached[2])) < 0.15
+    finally:
+        env.close()

@@ -54,9 +54,10 @@ def make_shapes_dataset(
     state_dim: int = 6,
     action_dim: int = 4,
     seed: int = 0,
+    task: str = ATTRS["task"],
 ):
     rng = np.random.default_rng(seed)
-    writer = DatasetWriter(path, attrs=ATTRS, chunk_frames=64)
+    writer = DatasetWriter(path, attrs={**ATTRS, "task": task}, chunk_frames=64)
     for e in range(n_episodes):
         kind = e % 2
         base = shape_cloud(rng, kind, n_points)

@@ -142,6 +142,13 @@ def test_the_stand_deadband_is_saved_with_the_planner_on_command_datasets(datase
     train(config(commands, run, epochs=1, stand_deadband=True), progress=False)
     band = DP3Planner.from_pretrained(run / "policy").config.action_deadband
     assert band == Command.deadband() and band[Command.BASE_VEL] == Command.STAND_DEADBAND
+    # a task whose base entries are a stance goal has no velocities to stand still
+    goals = make_shapes_dataset(
+        tmp_path / "g.zarr", n_episodes=8, action_dim=COMMAND_DIM, task="loco_manip_stance"
+    )
+    with pytest.raises(TrainConfigError, match="stance goal"):
+        train(config(goals, tmp_path / "d", stand_deadband=True), progress=False)
+    assert not (tmp_path / "d").exists()
 
 
 def test_snapshots_are_the_ema_policy_at_their_steps(dataset, tmp_path):

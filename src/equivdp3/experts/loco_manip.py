@@ -64,6 +64,9 @@ class Navigate:
     moved: Literal["pelvis", "box"] = "pelvis"
     max_speed: float = 0.4
     max_steps: int = 700
+    # with stance commands: end the segment when the walk stops, not once the pose is
+    # settled (the hands start while the gait settles; ``_navigate``)
+    on_arrival: bool = False
 
     def __post_init__(self) -> None:
         if self.moved not in ("pelvis", "box"):
@@ -151,7 +154,9 @@ class LocoManipExpert(SegmentExpert):
             wrists("squeeze", "grasp", "box_upright", grip, 0.0, 40, hold=5),
             wrists("lift", "grasp", "box_upright", grip, c.lift, 40, hold=10),
             Navigate("back_off", "carry", "pelvis", tf.planar_T(-c.back_off, 0, 0), max_steps=200),
-            Navigate("carry", "carry", "bin", carry_T, moved="box", max_speed=0.35),
+            Navigate(
+                "carry", "carry", "bin", carry_T, moved="box", max_speed=0.35, on_arrival=True
+            ),
             wrists("lower", "place", "box_upright", grip, -c.lower, 40, 10, -c.reach),
             wrists(
                 "release", "place", "box_upright", half_y + c.open, -c.lower, 25, 10, c.withdraw
@@ -211,14 +216,18 @@ class LocoManipExpert(SegmentExpert):
 
     def _navigate(self, seg: Navigate, priv) -> tuple[np.ndarray, bool]:
         """The base command and whether the segment is finished: (vx, vy, wz) from the
-        walking law, or with stance commands the goal itself, finished once the env's
-        ``StanceTracker`` reports it reached."""
+        walking law, finished once the pose is settled; or, with stance commands, the goal
+        itself, finished once the env's ``StanceTracker`` has settled at it, or for an
+        ``on_arrival`` segment (the carry) as soon as it stops walking there. Then the
+        lowering starts while the robot settles: a planner standing still cannot tell how
+        long it has stood, so a wait at a standstill before the hands move is a timer it
+        cannot see, and at the bin it waited forever (docs/learning.md)."""
         goal = self.goal_pose(seg, priv)
         out_of_steps = self._nav_steps + 1 >= seg.max_steps
         if self.stance_commands:
             self._base_goal = goal
-            reached = priv["base_goal_reached"]
-            done = reached is not None and not far_apart(goal, reached, self.config.stance)
+            at = priv["base_goal_arrived" if seg.on_arrival else "base_goal_reached"]
+            done = at is not None and not far_apart(goal, at, self.config.stance)
             return goal, out_of_steps or done
         if out_of_steps:
             return np.zeros(3), True

@@ -79,6 +79,11 @@ class StanceController:
         self._standing = 0
         self._turn_anchor: np.ndarray | None = None
 
+    @property
+    def standing(self) -> bool:
+        """Inside the tolerance and standing (zero command) until the settle check."""
+        return self._standing > 0
+
     def velocity(
         self, goal: np.ndarray, world_T_pelvis: np.ndarray, world_p_feet: np.ndarray, max_speed
     ) -> tuple[np.ndarray, bool]:
@@ -152,6 +157,13 @@ class StanceTracker:
         self.law.reset()
         self._last_goal: np.ndarray | None = None
         self.reached: np.ndarray | None = None  # the goal it stands at, once reached
+
+    @property
+    def arrived(self) -> np.ndarray | None:
+        """The goal it has stopped walking at (inside ``tolerance``, settling or settled)."""
+        if self.reached is not None:
+            return self.reached
+        return self._last_goal if self.law.standing else None
 
     def velocity(
         self, goal: np.ndarray, world_T_pelvis: np.ndarray, world_p_feet: np.ndarray

@@ -35,7 +35,7 @@ from equivdp3.io import (
 )
 from equivdp3.layout import SNAPSHOTS, snapshot_dir
 from equivdp3.policy import DP3Planner
-from equivdp3.spec import COMMAND_DIM, Command
+from equivdp3.spec import COMMAND_DIM, TASK_SPECS, Command
 from equivdp3.stamp import stamp
 from equivdp3.train.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from equivdp3.train.config import TrainConfig
@@ -204,6 +204,11 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
             raise TrainConfigError(
                 f"stand_deadband needs the {COMMAND_DIM}-d command; {cfg.dataset} holds "
                 f"{ds.action_dim}-d actions"
+            )
+        if ds.task in TASK_SPECS and TASK_SPECS[ds.task].base_command != "velocity":
+            raise TrainConfigError(
+                f"stand_deadband zeroes small base velocities; {ds.task}'s command entries "
+                f"16-18 are a {TASK_SPECS[ds.task].base_command} goal, not velocities"
             )
         policy_cfg = policy_cfg.replace(action_deadband=Command.deadband())
     train_cfg = TrainConfig.from_dict({**cfg.to_dict(), "policy": policy_cfg.to_dict()})

@@ -186,7 +186,9 @@ class LocoManipEnv(BoxInBinEnv):
             "base_height_command": self.leg_controller.base_height,
             # where the robot stands: the feet midpoint does not sway with the pelvis
             "world_p_feet": d.xpos[self._feet].mean(axis=0),
-            # stance commands: the goal the low level stands at, once it has reached it
+            # stance commands: the goal the low level has stopped walking at, and the one
+            # it has settled at
+            "base_goal_arrived": None if self._stance is None else self._stance.arrived,
             "base_goal_reached": None if self._stance is None else self._stance.reached,
         }
 
