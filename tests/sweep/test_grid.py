@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from equivdp3.spec import PAPER_SIGHTED_ENCODERS
+from equivdp3.spec import PAPER_SIGHTED_ENCODERS, TASK_SPECS
 from equivdp3.sweep.exceptions import GridError
-from equivdp3.sweep.grid import load_grid
+from equivdp3.sweep.grid import BUILTIN_GRIDS, load_grid
 from equivdp3.sweep.plan import plan
 
 
@@ -24,6 +24,15 @@ def test_builtin_grids_have_blind_on_task1_and_camera_everywhere(name):
         conds = {j.condition for j in evals if (j.task, j.policy) == (task, policy)}
         assert conds == set(grid.conditions)
     assert any(j.policy.endswith("/blind/n5/seed42") for j in evals if j.task == "loco_manip")
+
+
+@pytest.mark.parametrize("name", BUILTIN_GRIDS)
+def test_every_builtin_grid_plans_a_train_and_eval_per_cell(name):
+    grid = load_grid(name)
+    assert all(task in TASK_SPECS for task in grid.tasks)
+    chains = plan(grid, Path("/tmp/unused"), Path("."))
+    trained = [c for c in chains if c.jobs and c.jobs[0].key.startswith("train/")]
+    assert trained and all(any(j.key.startswith("eval/") for j in c.jobs) for c in trained)
 
 
 def test_paper_grid_is_the_papers_with_three_low_data_seeds():

@@ -21,7 +21,7 @@ from equivdp3.spec import CONDITIONS, ENCODERS, TASKS
 from equivdp3.sweep.exceptions import GridError
 
 RUNNERS = ("sync", "threaded")
-BUILTIN_GRIDS = ("paper", "cpu", "curves", "quickstart", "task1", "wide", "sides")
+BUILTIN_GRIDS = ("paper", "cpu", "curves", "quickstart", "task1", "wide", "sides", "stance")
 # options of equivdp3.mimicgen.generate.run_command (what `equivdp3 generate` takes) a
 # recipe may set; the task's dataset path is its --out
 GENERATE_KEYS = {
