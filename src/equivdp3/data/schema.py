@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from typing import Any
 
-from equivdp3.spec import CONTROL_HZ
+from equivdp3.spec import CONTROL_HZ, TASK_SPECS
 
 UNITS = {"position": "m", "angle": "rad", "quaternion": "wxyz", "time_step_s": 1.0 / CONTROL_HZ}
 FRAMES = {
@@ -26,13 +26,16 @@ FRAMES = {
 
 def root_attrs(task: str, condition: str, generator: str, seeds: Any, **extra: Any) -> dict:
     """The root attributes of a new store; ``extra`` holds the writer's own sections."""
+    frames = dict(FRAMES)
+    if task in TASK_SPECS and TASK_SPECS[task].base_command == "stance":
+        frames["action"] += "; entries 16-18 a pelvis goal (x, y, yaw) in the world"
     return {
         "task": task,
         "condition": condition,
         "generator": generator,
         "seeds": seeds,
         "units": dict(UNITS),
-        "frames": dict(FRAMES),
+        "frames": frames,
         **extra,
     }
 
