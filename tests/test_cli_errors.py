@@ -48,6 +48,7 @@ def _cli(args, tmp_path, **env):
     )
 
 
+@pytest.mark.fault("command line", "bad input", "named error")
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_bad_input_is_one_named_line_and_exit_2(case, tmp_path):
     args, name = BAD[case]
@@ -64,6 +65,7 @@ def test_the_traceback_is_there_on_request(tmp_path):
     assert done.returncode == 1 and "Traceback" in done.stderr and "PolicyNotFound" in done.stderr
 
 
+@pytest.mark.fault("command line", "bad option value", "named error")
 def test_option_values_outside_their_range_are_refused_by_the_parser(tmp_path):
     done = _cli(["check-invariance", "--trials", "0"], tmp_path)
     assert done.returncode == 2 and "Traceback" not in done.stderr and "--trials" in done.stderr

@@ -1,8 +1,9 @@
 import json
+import re
 
 import pytest
 
-from equivdp3.io import append_jsonl, atomic_write_json, read_jsonl
+from equivdp3.io import CorruptLog, append_jsonl, atomic_write_json, read_jsonl
 
 
 def test_atomic_json_roundtrip(tmp_path):
@@ -12,6 +13,7 @@ def test_atomic_json_roundtrip(tmp_path):
     assert [q.name for q in p.parent.iterdir()] == ["x.json"]
 
 
+@pytest.mark.fault("files", "torn log", "resumed")
 def test_jsonl_torn_tail_is_dropped_and_repaired(tmp_path):
     p = tmp_path / "e.jsonl"
     append_jsonl(p, {"i": 0})
@@ -22,8 +24,9 @@ def test_jsonl_torn_tail_is_dropped_and_repaired(tmp_path):
     assert read_jsonl(p) == [{"i": 0}, {"i": 2}]
 
 
+@pytest.mark.fault("files", "damaged log", "named error")
 def test_jsonl_torn_middle_is_an_error(tmp_path):
     p = tmp_path / "e.jsonl"
     p.write_text('{"i": 0}\n{"bad\n{"i": 2}\n')
-    with pytest.raises(ValueError, match="line 2"):
+    with pytest.raises(CorruptLog, match=re.escape(f"{p}: line 2 ")):
         read_jsonl(p)

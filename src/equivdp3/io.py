@@ -20,6 +20,11 @@ class OutOfSpace(OSError):
     """No room to write a file: the disk or quota is full, or a file-size limit was hit."""
 
 
+class CorruptLog(ValueError):
+    """A JSON-lines log damaged before its last line: not a crash of this tool's appends
+    (those tear only the last line, which is repaired), so nothing is guessed."""
+
+
 def _out_of_space(err: BaseException) -> bool:
     if isinstance(err, OSError):
         return err.errno in SPACE_ERRNOS
@@ -31,8 +36,20 @@ def _space_error(path: Path, err: BaseException, kept: str) -> OutOfSpace:
     return OutOfSpace(
         errno.ENOSPC,
         f"no space to write {path} ({err}); {kept}. Free space (or raise the file-size "
-        "limit) and run the same command again to resume",
+        "limit), then resume: the same command again (with --resume for train and generate)",
     )
+
+
+@contextlib.contextmanager
+def space_errors_named(path: str | os.PathLike, kept: str):
+    """Turn a full disk inside the block into ``OutOfSpace`` naming ``path`` and what is
+    ``kept``, for writers whose own writes are atomic per file (zarr's chunks)."""
+    try:
+        yield
+    except Exception as err:
+        if _out_of_space(err):
+            raise _space_error(Path(path), err, kept) from err
+        raise
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> None:
@@ -109,7 +126,11 @@ def read_jsonl(path: str | os.PathLike) -> list[Any]:
         except json.JSONDecodeError:
             if i == len(lines) - 1:
                 break
-            raise ValueError(f"{path}: line {i + 1} is not valid JSON") from None
+            raise CorruptLog(
+                f"{path}: line {i + 1} is not valid JSON. Only a torn last line comes from "
+                "an interrupted append; restore the file from a copy, or delete it and run "
+                "what it recorded again"
+            ) from None
     return out
 
 

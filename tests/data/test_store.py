@@ -63,6 +63,7 @@ def test_append_reopen_and_read(tmp_path):
     assert ds.root["data/point_cloud"].chunks[0] == 4  # chunked by frames
 
 
+@pytest.mark.fault("dataset", "crash mid-append", "resumed")
 def test_crash_before_commit_keeps_last_complete_episode(tmp_path):
     rng = np.random.default_rng(1)
     path = tmp_path / "d.zarr"
@@ -121,6 +122,7 @@ def _write_store(path, **override):
     return path
 
 
+@pytest.mark.fault("dataset", "malformed store", "named error")
 @pytest.mark.parametrize(
     "override, array, words",
     [
@@ -139,6 +141,7 @@ def test_malformed_stores_name_the_array(tmp_path, override, array, words):
     assert array in str(err.value)
 
 
+@pytest.mark.fault("dataset", "bad values", "named error")
 def test_inf_in_cloud_and_too_few_episodes(tmp_path):
     pc = np.zeros((10, 8, 3), np.float32)
     pc[7, 2, 1] = np.inf
@@ -152,6 +155,7 @@ def test_inf_in_cloud_and_too_few_episodes(tmp_path):
         ReplayDataset.open(tmp_path / "nothing.zarr")
 
 
+@pytest.mark.fault("dataset", "bad input", "named error")
 def test_writer_rejects_bad_input(tmp_path):
     rng = np.random.default_rng(4)
     with pytest.raises(DatasetError, match="missing"):

@@ -13,7 +13,7 @@ import pytest
 
 from equivdp3.eval import EvalConfig, RecordMismatch, evaluate, is_complete
 from equivdp3.io import read_jsonl
-from points import fault_seeds, kill_signal
+from points import fault_seeds, kill_signal, run_file_limited
 
 TIMING = ("chunk_latency_ms", "stalls")
 EPISODES, MAX_STEPS = 6, 32  # enough episodes that a kill after the first record lands mid-run
@@ -25,7 +25,7 @@ def policies(tmp_path_factory, tiny_planner):
     return tiny_planner(0, root / "a"), tiny_planner(1, root / "b")
 
 
-def _cfg(policy, out, **kw):
+def _fields(policy, out, **kw):
     base = dict(
         policy=str(policy),
         task="pick_place",
@@ -36,7 +36,11 @@ def _cfg(policy, out, **kw):
         max_steps=MAX_STEPS,
         progress=False,
     )
-    return EvalConfig(**{**base, **kw})
+    return {**base, **kw}
+
+
+def _cfg(policy, out, **kw):
+    return EvalConfig(**_fields(policy, out, **kw))
 
 
 def _untimed(records):
@@ -46,6 +50,7 @@ def _untimed(records):
     )
 
 
+@pytest.mark.fault("evaluation", "kill", "resumed", "named error")
 @pytest.mark.parametrize("seed", fault_seeds([0]))
 def test_kill_resume_matches_uninterrupted_and_foreign_logs_are_refused(policies, tmp_path, seed):
     """Seed 0: SIGKILL once the first record is logged. Other seeds (tests/points.py): SIGKILL
@@ -110,6 +115,7 @@ def test_kill_resume_matches_uninterrupted_and_foreign_logs_are_refused(policies
     assert read_jsonl(log) == resumed
 
 
+@pytest.mark.fault("evaluation", "mixed precision", "named error")
 def test_resume_refuses_to_mix_precisions(policies, tmp_path):
     """Episodes planned on the bf16 path and on fp32 are not pooled silently."""
     policy, _ = policies
@@ -121,3 +127,31 @@ def test_resume_refuses_to_mix_precisions(policies, tmp_path):
     info = evaluate(_cfg(policy, out, episodes=2, precision="bf16", allow_mixed_precision=True))
     assert info["aggregated"]["n_episodes"] == 2
     assert [r["precision"] for r in read_jsonl(out / "episodes.jsonl")] == ["fp32", "bf16"]
+
+
+@pytest.mark.fault("evaluation", "full disk", "named error", "resumed")
+def test_a_full_disk_stops_evaluation_with_the_logged_episodes_intact(policies, tmp_path):
+    """The disk fills while the third record is appended: ``OutOfSpace`` names the log, the
+    two records before it stay whole, and the same evaluation resumes to the uninterrupted
+    episodes once there is room."""
+    policy, _ = policies
+    evaluate(_cfg(policy, tmp_path / "ref"))
+    ref = read_jsonl(tmp_path / "ref" / "episodes.jsonl")
+    lines = (tmp_path / "ref" / "episodes.jsonl").read_bytes().splitlines(keepends=True)
+    out = tmp_path / "full"
+    log = out / "episodes.jsonl"
+    done = run_file_limited(
+        f"""
+        from equivdp3.eval import EvalConfig, evaluate
+        evaluate(EvalConfig(**{_fields(policy, out)!r}))
+        """,
+        limit=len(lines[0]) + len(lines[1]) + len(lines[2]) // 2,  # room for two records
+    )
+    assert done.returncode != 0
+    assert "OutOfSpace" in done.stderr and str(log) in done.stderr, done.stderr[-2000:]
+    partial = read_jsonl(log)
+    assert _untimed(partial) == _untimed(ref[:2])
+    assert not (out / "eval_info.json").exists()
+    evaluate(_cfg(policy, out))
+    resumed = read_jsonl(log)
+    assert resumed[:2] == partial and _untimed(resumed) == _untimed(ref)

@@ -4,41 +4,21 @@ intact, and the same command resumes once there is room."""
 
 from __future__ import annotations
 
-import os
-import resource
-import signal
-import subprocess
-import sys
-import textwrap
-
 import numpy as np
+import pytest
 from safetensors.torch import load_file
 from training_setup import FIELDS, TINY
 
 from equivdp3.train import make_config, train
+from points import run_file_limited
 
 
-def _limited(script: str, limit: int) -> subprocess.CompletedProcess:
-    def limit_files():
-        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
-
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    return subprocess.run(
-        [sys.executable, "-c", textwrap.dedent(script)],
-        env=env,
-        preexec_fn=limit_files,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-
-
+@pytest.mark.fault("files", "full disk", "named error")
 def test_atomic_writes_and_log_appends_keep_the_previous_version(tmp_path):
     target, log = tmp_path / "result.json", tmp_path / "episodes.jsonl"
     target.write_text('{"old": true}\n')
     log.write_text('{"episode": 0}\n')
-    done = _limited(
+    done = run_file_limited(
         f"""
         from equivdp3.io import OutOfSpace, append_jsonl, atomic_write_text
         for call in (lambda: atomic_write_text({str(target)!r}, "x" * 8000),
@@ -58,11 +38,12 @@ def test_atomic_writes_and_log_appends_keep_the_previous_version(tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
 
 
+@pytest.mark.fault("training", "full disk", "named error", "resumed")
 def test_training_out_of_space_names_the_file_and_resumes_to_the_same_weights(
     dataset, uninterrupted, tmp_path
 ):
     out = tmp_path / "run"
-    done = _limited(
+    done = run_file_limited(
         f"""
         from equivdp3.train import make_config, train
         cfg = make_config({str(dataset)!r}, {str(out)!r}, policy_overrides={TINY!r},

@@ -25,6 +25,7 @@ from equivdp3.sweep.run import run_sweep, state_dir_of
 ATTRS = root_attrs("pick_place", "id", "test", [])
 
 
+@pytest.mark.fault("sweep", "race", "named error")
 def test_a_second_sweep_on_one_folder_is_refused(tmp_path):
     grid = tmp_path / "g.yaml"
     grid.write_text(
@@ -45,6 +46,7 @@ def test_a_second_sweep_on_one_folder_is_refused(tmp_path):
             run_sweep(load_grid(grid), make_launcher("local"), out)
 
 
+@pytest.mark.fault("evaluation", "race", "named error")
 def test_a_second_evaluation_into_one_log_is_refused(tmp_path):
     with output_lock(tmp_path):
         with pytest.raises(EvalLocked, match="another process"):
@@ -52,6 +54,7 @@ def test_a_second_evaluation_into_one_log_is_refused(tmp_path):
                 pass
 
 
+@pytest.mark.fault("dataset", "race", "named error")
 def test_a_second_writer_of_one_store_is_refused_until_the_first_dies(tmp_path):
     store = tmp_path / "d.zarr"
     holder = textwrap.dedent(

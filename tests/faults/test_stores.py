@@ -63,6 +63,7 @@ DAMAGE = {
 }
 
 
+@pytest.mark.fault("dataset", "damaged file", "named error")
 @pytest.mark.parametrize("case", sorted(DAMAGE))
 def test_damage_is_a_named_error_never_other_data(store, tmp_path, case):
     where, damage = DAMAGE[case]

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from points import fault_seeds
 
 from equivdp3.io import read_jsonl
+from points import fault_seeds
 
 pytest.importorskip("mujoco")
 
@@ -55,6 +55,7 @@ def _logged(log: Path) -> list[dict]:
     return read_jsonl(log) if log.exists() else []
 
 
+@pytest.mark.fault("sweep", "kill", "resumed")
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="parent-death signal is Linux")
 @pytest.mark.parametrize("seed", fault_seeds([0]))
 def test_a_killed_sweep_leaves_no_worker_and_resumes_exactly(tmp_path, seed):

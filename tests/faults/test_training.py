@@ -42,6 +42,7 @@ def _epochs_checkpointed(out) -> int:
     return json.loads(latest.read_text())["epoch"] if latest.exists() else 0
 
 
+@pytest.mark.fault("training", "kill", "resumed")
 @pytest.mark.parametrize("seed", fault_seeds([0, 2, 1]))
 def test_killed_training_resumes_to_the_uninterrupted_weights(
     dataset, uninterrupted, tmp_path, seed
@@ -70,6 +71,7 @@ def test_killed_training_resumes_to_the_uninterrupted_weights(
     assert [r["epoch"] for r in log] == list(range(1, FIELDS["epochs"] + 1)), done_before
 
 
+@pytest.mark.fault("training", "race", "named error")
 def test_a_second_training_on_one_run_is_refused(dataset, tmp_path):
     out = tmp_path / "run"
     with exclusive_lock(out / ".lock", RuntimeError):  # another process's training
@@ -109,6 +111,7 @@ CHECKPOINT_FAULTS = [
 ]
 
 
+@pytest.mark.fault("training", "damaged file", "named error")
 @pytest.mark.parametrize("name, how", CHECKPOINT_FAULTS)
 def test_a_damaged_checkpoint_is_a_named_error_naming_the_file(
     stopped_run, dataset, tmp_path, name, how
@@ -126,6 +129,7 @@ def test_a_damaged_checkpoint_is_a_named_error_naming_the_file(
     assert (out / "policy" / "model.safetensors").exists()
 
 
+@pytest.mark.fault("policy", "damaged file", "named error")
 @pytest.mark.parametrize(
     "name, how",
     [("model.safetensors", "truncate"), ("model.safetensors", "flip"), ("config.json", "garbage")],

@@ -19,7 +19,7 @@ from equivdp3.mimicgen.exceptions import MimicGenError
 from equivdp3.mimicgen.generate import generate
 from equivdp3.mimicgen.sources import load_sources, make_sources
 from equivdp3.train.windows import WindowDataset
-from points import fault_seeds, kill_signal
+from points import fault_seeds, kill_signal, run_file_limited
 
 TASK = "pick_place"
 
@@ -50,6 +50,16 @@ def _arrays(path):
     ds = ReplayDataset.open(path)
     data, ends = ds.load(range(ds.n_episodes))
     return data, ends, ds.episode_meta, ds.attrs["generation"]
+
+
+def _assert_same_store(path, reference_path):
+    """Bit-identical frames, episode ends, episode meta and generation record."""
+    ref_data, ref_ends, ref_meta, ref_gen = _arrays(reference_path)
+    data, ends, meta, gen = _arrays(path)
+    np.testing.assert_array_equal(ends, ref_ends)
+    for key in ("point_cloud", "state", "action"):
+        np.testing.assert_array_equal(data[key], ref_data[key])
+    assert meta == ref_meta and gen == ref_gen
 
 
 def test_same_scene_reproduces_the_source_exactly(sources_path, env):
@@ -125,6 +135,7 @@ def test_failed_attempts_are_not_kept(sources_path, tmp_path):
     ]
 
 
+@pytest.mark.fault("generation", "kill", "resumed")
 @pytest.mark.parametrize("seed", fault_seeds([0]))
 def test_resume_after_kill_gives_the_same_dataset(sources_path, reference, tmp_path, seed):
     """Kill a real `equivdp3 generate` after its first episode, resume it with two workers:
@@ -166,9 +177,40 @@ def test_resume_after_kill_gives_the_same_dataset(sources_path, reference, tmp_p
         GenerateConfig(TASK, sources_path, out, n=2, resume=True, workers=2, progress=False)
     )
     assert report.complete and report.new_episodes == 1
-    ref_data, ref_ends, ref_meta, ref_gen = _arrays(reference[0])
-    data, ends, meta, gen = _arrays(out)
-    np.testing.assert_array_equal(ends, ref_ends)
-    for key in ("point_cloud", "state", "action"):
-        np.testing.assert_array_equal(data[key], ref_data[key])
-    assert meta == ref_meta and gen == ref_gen
+    _assert_same_store(out, reference[0])
+
+
+@pytest.mark.fault("generation", "full disk", "named error", "resumed")
+def test_a_full_disk_stops_generation_with_the_committed_episodes_intact(
+    sources_path, reference, tmp_path
+):
+    """The disk fills as the second episode is written, which rewrites the chunks that hold
+    the first one's last frames: ``OutOfSpace`` names the store, the first episode reads
+    back whole (zarr writes each chunk through a temporary), and ``--resume`` once there is
+    room ends with the uninterrupted store."""
+    out = tmp_path / "full.zarr"
+    done = run_file_limited(
+        f"""
+        import resource
+        from equivdp3.data.store import DatasetWriter
+        from equivdp3.mimicgen.config import GenerateConfig
+        from equivdp3.mimicgen.generate import generate
+
+        add_episode = DatasetWriter.add_episode
+        def fill_the_disk_at_the_second(self, *args, **kwargs):
+            if self.n_episodes == 1:
+                resource.setrlimit(resource.RLIMIT_FSIZE, (64_000, 64_000))
+            return add_episode(self, *args, **kwargs)
+        DatasetWriter.add_episode = fill_the_disk_at_the_second
+        generate(GenerateConfig({TASK!r}, {str(sources_path)!r}, {str(out)!r}, n=2,
+                                progress=False))
+        """
+    )
+    assert done.returncode != 0
+    assert "OutOfSpace" in done.stderr and str(out) in done.stderr, done.stderr[-2000:]
+    assert ReplayDataset.open(out).n_episodes == 1
+    validate(out)  # the committed episode's frames match their checksums
+    assert not [p for p in out.rglob("*") if p.name.endswith(".partial")]
+    report = generate(GenerateConfig(TASK, sources_path, out, n=2, resume=True, progress=False))
+    assert report.complete and report.new_episodes == 1
+    _assert_same_store(out, reference[0])

@@ -96,6 +96,7 @@ def test_policy_api_queues_and_determinism():
     np.testing.assert_allclose(actions[8], second[0], atol=1e-6)
 
 
+@pytest.mark.fault("planner", "bad observation", "named error")
 def test_bad_observations_raise_named_errors():
     rng = np.random.default_rng(0)
     planner = tiny()
@@ -113,6 +114,7 @@ def test_bad_observations_raise_named_errors():
         planner.predict_action_chunk([obs(rng)])
 
 
+@pytest.mark.fault("policy", "mismatched checkpoint", "named error")
 def test_save_load_round_trip_and_mismatches(tmp_path):
     rng = np.random.default_rng(0)
     planner = tiny()

@@ -60,6 +60,7 @@ def test_same_seed_same_episode(env):
     assert np.abs(box_a - box_b).max() > 1e-4
 
 
+@pytest.mark.fault("simulation", "bad command", "named error")
 @pytest.mark.parametrize(
     "bad",
     [np.full(COMMAND_DIM, np.nan), np.zeros(5), np.zeros(COMMAND_DIM), "not numbers"],

@@ -42,7 +42,7 @@ from equivdp3.data.exceptions import (
     DatasetLocked,
     NotEnoughEpisodes,
 )
-from equivdp3.io import exclusive_lock
+from equivdp3.io import exclusive_lock, space_errors_named
 
 POINT_CLOUD = "data/point_cloud"
 STATE = "data/state"
@@ -567,13 +567,18 @@ class DatasetWriter:
                 )
         if not isinstance(meta, Mapping):
             raise DatasetError(f"meta must be a dict, got {type(meta).__name__}", "episode_meta")
-        # 1. frames, 2. episode_meta, 3. episode_ends (the commit)
-        for name, values in arrays.items():
-            self.root[name].append(values, axis=0)
+        # 1. frames, 2. episode_meta, 3. episode_ends (the commit). zarr writes each file
+        # through a temporary and a rename, so a full disk leaves the committed episodes
+        # whole and at most trailing frames, which the next writer cuts.
         meta = _jsonable({**meta, CRC: {name: _crc(v) for name, v in arrays.items()}})
-        self.root.attrs["episode_meta"] = [*self._episode_meta, meta]
-        self._episode_meta.append(meta)
         end = (int(self.episode_ends[-1]) if self.n_episodes else 0) + t
-        self.root[EPISODE_ENDS].append(np.array([end], dtype=np.int64))
+        with space_errors_named(
+            self.path, f"the committed episodes ({self.n_episodes}) are intact"
+        ):
+            for name, values in arrays.items():
+                self.root[name].append(values, axis=0)
+            self.root.attrs["episode_meta"] = [*self._episode_meta, meta]
+            self._episode_meta.append(meta)
+            self.root[EPISODE_ENDS].append(np.array([end], dtype=np.int64))
         self.episode_ends = np.append(self.episode_ends, np.int64(end))
         return self.n_episodes - 1
