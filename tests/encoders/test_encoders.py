@@ -200,3 +200,31 @@ def test_equivdp3_sees_a_mirrored_scene_as_the_same_unless_chiral(clouds):
         torch.testing.assert_close(chiral(moved), zc, atol=1e-4, rtol=0)
         gap = (chiral(clouds * mirror) - zc).norm(dim=1) / zc.norm(dim=1)
     assert gap.min() > 1e-2, gap  # invariance errors are below 1e-5
+
+
+@pytest.mark.parametrize("name", ["equivdp3", "equivdp3_chiral", "pointnet", "pointnet_aug"])
+def test_winners_backward_gives_the_plain_values_and_gradients(name, clouds):
+    """The graph on each channel's winning point only (training's fast path) against the
+    graph on every point: same latents, same weight gradients; and the fast path does run
+    the per-point network on C points."""
+    x = structured_clouds(4, 512, torch.Generator().manual_seed(2)).float()
+    torch.manual_seed(0)
+    fast = make(name).train()
+    plain = make(name, winners_backward=False).train()
+    plain.load_state_dict(fast.state_dict())
+    weights = torch.randn(4, fast.latent_dim, generator=torch.Generator().manual_seed(3))
+    per_point = "blocks" if name.startswith("equivdp3") else "mlp"
+    seen = []
+    getattr(fast, per_point).register_forward_pre_hook(lambda m, a: seen.append(a[0].shape[1]))
+    latents, grads = [], []
+    for enc in (fast, plain):
+        torch.manual_seed(4)  # pointnet_aug's rotation
+        z = enc(x)
+        (z * weights).sum().backward()
+        latents.append(z.detach())
+        grads.append({k: p.grad for k, p in enc.named_parameters()})
+    channels = fast.blocks[-1].linear.weight.shape[0] if per_point == "blocks" else 256
+    assert seen == [512, channels]
+    torch.testing.assert_close(latents[0], latents[1], rtol=1e-5, atol=1e-6)
+    for k, g in grads[1].items():
+        assert (grads[0][k] - g).norm() <= 1e-4 * g.norm() + 1e-9, k

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import torch
 from torch import nn
 
@@ -16,6 +18,27 @@ def point_mlp(widths: tuple[int, ...], in_features: int = 3) -> nn.Sequential:
         layers += [nn.Linear(in_features, width), nn.LayerNorm(width), nn.ReLU()]
         in_features = width
     return nn.Sequential(*layers)
+
+
+def winners_max_pool(
+    per_point: Callable[[torch.Tensor], torch.Tensor],
+    x: torch.Tensor,
+    score: Callable[[torch.Tensor], torch.Tensor] | None = None,
+) -> torch.Tensor:
+    """Max-pool over points (dim 1) of ``per_point(x)`` per channel (last dim), ranked by
+    ``score`` (default: the feature itself), for a network that acts on each point alone,
+    recording the autograd graph on the winners only.
+
+    Every point runs once without a graph to find each channel's winner; the C winners run
+    again with it. A max passes its gradient to its winner alone, so values and gradients
+    are the plain max's (to float round-off, and but for exact ties), while the graph and
+    the backward pass cover C points instead of N (docs/learning.md, "Training speed")."""
+    with torch.no_grad():
+        out = per_point(x)
+        winners = (out if score is None else score(out)).argmax(dim=1)  # (B, C)
+    b, c = winners.shape
+    index = winners.view(b, c, *([1] * (x.dim() - 2))).expand(-1, -1, *x.shape[2:])
+    return per_point(x.gather(1, index)).diagonal(dim1=1, dim2=-1)  # channel c of winner c
 
 
 def check_points(points: torch.Tensor, module: nn.Module) -> None:

@@ -5,9 +5,9 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from equivdp3.encoders.base import PointCloudEncoder
+from equivdp3.encoders.base import PointCloudEncoder, winners_max_pool
 from equivdp3.encoders.registry import register
-from equivdp3.encoders.vn import VNBlock, VNStdFeature, vn_max_pool
+from equivdp3.encoders.vn import VNBlock, VNStdFeature, sq_norm, vn_max_pool
 
 LIFTS = ("covariance", "none")
 EVAL_PRECISIONS = ("float64", "module")
@@ -64,7 +64,13 @@ class EquivDP3Encoder(PointCloudEncoder):
     quantisation of the input, ~6e-8 of each coordinate. Making the gate or the pool
     continuous instead (a linear ramp in cos, a softmax by norm) was measured and is worse:
     the ramp's slope amplifies the round-off at every layer. Training stays float32 (speed;
-    the round-off is far below SGD noise). ``"module"``: compute in the module's dtype."""
+    the round-off is far below SGD noise). ``"module"``: compute in the module's dtype.
+
+    ``winners_backward=True`` (default): where a gradient is recorded, the VN blocks run on
+    every point without a graph to find each channel's max-norm point, then with the graph
+    on those C = 128 points only (``base.winners_max_pool``): the same features and
+    gradients for an eighth of the recorded work at N = 1024. ``False``: the graph covers
+    all N points."""
 
     latent_dim = 128
     invariances = ("permutation", "rotation", "translation", "scale")
@@ -82,6 +88,7 @@ class EquivDP3Encoder(PointCloudEncoder):
         ln_eps: float = 1e-10,
         eval_precision: str = "float64",
         chiral: bool = False,
+        winners_backward: bool = True,
     ):
         super().__init__()
         if lift not in LIFTS:
@@ -96,6 +103,7 @@ class EquivDP3Encoder(PointCloudEncoder):
                 f"eval_precision must be one of {EVAL_PRECISIONS}, got {eval_precision!r}"
             )
         self.eval_precision = eval_precision
+        self.winners_backward = winners_backward
         if not layernorm:
             self.invariances = ("permutation", "rotation", "translation")
         gate_cfg = {
@@ -123,9 +131,14 @@ class EquivDP3Encoder(PointCloudEncoder):
             v = covariance_lift(centred)
         else:
             v = centred.unsqueeze(-1)  # (B, N, 3, 1)
-        v = vn_max_pool(self.blocks(v))  # (B, 3, C)
-        inv = self.std_feature(v).to(points.dtype)  # (B, 3C), rotation invariant, degree 2
+        inv = self.std_feature(self._pooled(v)).to(points.dtype)  # (B, 3C), invariant, degree 2
         return self.norm_out(self.proj(self.norm_in(inv)))
+
+    def _pooled(self, v: torch.Tensor) -> torch.Tensor:
+        """The VN blocks and the per-channel max-pool: (B, N, 3, c_in) -> (B, 3, C)."""
+        if self.winners_backward and torch.is_grad_enabled():
+            return winners_max_pool(self.blocks, v, score=sq_norm)
+        return vn_max_pool(self.blocks(v))
 
 
 @register("equivdp3_chiral")

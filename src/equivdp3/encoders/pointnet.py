@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from equivdp3.encoders.base import PointCloudEncoder, point_mlp
+from equivdp3.encoders.base import PointCloudEncoder, point_mlp, winners_max_pool
 from equivdp3.encoders.exceptions import InvalidPointCloud
 from equivdp3.encoders.registry import register
 
@@ -14,15 +14,27 @@ from equivdp3.encoders.registry import register
 class PointNetEncoder(PointCloudEncoder):
     """Per-point MLP 3 -> 64 -> 128 -> 256 (Linear, LayerNorm, ReLU each), max-pool over points,
     Linear 256 -> latent_dim, LayerNorm. 75,648 parameters at latent_dim = 128 (paper: 76k).
-    Invariant to point order only."""
+    Invariant to point order only.
 
-    def __init__(self, latent_dim: int = 128, widths: tuple[int, ...] = (64, 128, 256)):
+    ``winners_backward=True`` (default): where a gradient is recorded, the graph covers
+    each channel's winning point only (``base.winners_max_pool``; 256 of 1024 points), with
+    the same values and gradients."""
+
+    def __init__(
+        self,
+        latent_dim: int = 128,
+        widths: tuple[int, ...] = (64, 128, 256),
+        winners_backward: bool = True,
+    ):
         super().__init__()
         self.latent_dim = latent_dim
+        self.winners_backward = winners_backward
         self.mlp = point_mlp(widths)
         self.head = nn.Sequential(nn.Linear((3, *widths)[-1], latent_dim), nn.LayerNorm(latent_dim))
 
     def encode(self, points: torch.Tensor) -> torch.Tensor:
+        if self.winners_backward and torch.is_grad_enabled():
+            return self.head(winners_max_pool(self.mlp, points))
         return self.head(self.mlp(points).amax(dim=1))
 
 
@@ -59,9 +71,13 @@ class PointNetAugEncoder(PointNetEncoder):
     """
 
     def __init__(
-        self, latent_dim: int = 128, widths: tuple[int, ...] = (64, 128, 256), group: int = 1
+        self,
+        latent_dim: int = 128,
+        widths: tuple[int, ...] = (64, 128, 256),
+        group: int = 1,
+        winners_backward: bool = True,
     ):
-        super().__init__(latent_dim=latent_dim, widths=widths)
+        super().__init__(latent_dim=latent_dim, widths=widths, winners_backward=winners_backward)
         if group < 1:
             raise ValueError(f"group (observation steps per sample) must be >= 1, got {group}")
         self.group = group
