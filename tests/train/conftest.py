@@ -20,7 +20,8 @@ def _one_thread(one_thread):
 @pytest.fixture(scope="session")
 def shapes_runs(tmp_path_factory):
     """Blind and EquivDP3 planners trained on the shapes task (where the right chunk depends
-    only on the shape in view), and an unseen test store: {"blind", "equivdp3", "test"}."""
+    only on the shape in view), EquivDP3 again with the autograd graph on every point
+    ("equivdp3_plain", the encoder's ``winners_backward=False``), and an unseen test store."""
     import torch
 
     threads = torch.get_num_threads()
@@ -32,18 +33,20 @@ def shapes_runs(tmp_path_factory):
             root / "test.zarr", n_episodes=16, n_points=SHAPES_POINTS, seed=1
         )
     }
-    for encoder in ("blind", "equivdp3"):
+    runs = {"blind": ("blind", {}), "equivdp3": ("equivdp3", {})}
+    runs["equivdp3_plain"] = ("equivdp3", {"encoder_kwargs": {"winners_backward": False}})
+    for name, (encoder, overrides) in runs.items():
         cfg = make_config(
             train_set,
-            root / encoder,
+            root / name,
             encoder=encoder,
             preset="cpu",
             epochs=12,
             batch_size=16,
             lr=1e-3,
             warmup_steps=10,
-            policy_overrides={"down_dims": (32, 64, 128), "step_embed_dim": 32},
+            policy_overrides={"down_dims": (32, 64, 128), "step_embed_dim": 32, **overrides},
         )
-        out[encoder] = train(cfg, progress=False)
+        out[name] = train(cfg, progress=False)
     torch.set_num_threads(threads)
     return out

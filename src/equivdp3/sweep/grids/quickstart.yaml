@@ -1,6 +1,6 @@
 # The README's quick start: the whole pipeline at toy scale on 2 CPU cores in about 15
 # minutes. Five scripted Task 2 source demos, 20 MimicGen episodes, the cpu preset trained
-# with the cpu recipe (docs/learning.md) for 400 gradient steps of batch 16 at budget 10 for
+# with the cpu recipe (docs/learning.md) for 750 gradient steps of batch 16 at budget 10 for
 # EquivDP3, PointNet and the blind control, each evaluated on 20 seeded ID and 20
 # camera-perturbed episodes, plus the scripted expert as the upper reference. Run with
 # `--jobs 2`: the EquivDP3 chain on one core, the others on the second.
@@ -21,7 +21,7 @@ eval_workers: 1
 experts: true
 device: cpu
 train:
-  max_steps: 400
+  max_steps: 750
   batch_size: 16
   lr: 0.001
   warmup_steps: 50

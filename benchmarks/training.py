@@ -1,0 +1,90 @@
+"""Planner training throughput: samples/s of a whole training step (the loss, its backward
+pass and the AdamW update) per encoder, with the autograd graph on the max-pool winners
+only (the default, ``winners_backward``) against the graph on every point, interleaved in
+one run so the ratio holds on a shared machine.
+
+    .venv/bin/python benchmarks/training.py
+    .venv/bin/python benchmarks/training.py --encoders equivdp3 pointnet --repeats 5 \\
+        --json docs/results/benchmarks/training.json
+
+The clouds are Gaussian noise (the step's cost does not depend on what they show). Speed
+is measured here, never asserted in tests; ``tests/encoders`` and ``tests/train`` check that
+both paths give the same values, gradients and learning.
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import statistics
+
+import torch
+from planner import train_throughput  # benchmarks/planner.py
+
+from equivdp3 import encoders, machine
+from equivdp3.policy import DP3Planner, preset
+
+
+def make_planner(preset_name: str, encoder: str, **encoder_kwargs) -> DP3Planner:
+    torch.manual_seed(0)
+    planner = DP3Planner(preset(preset_name, encoder=encoder, encoder_kwargs=encoder_kwargs))
+    c = planner.config
+    planner.fit_normalizers(
+        torch.rand(64, c.action_dim) * 2 - 1, torch.rand(64, c.state_dim) * 2 - 1
+    )
+    return planner
+
+
+def has_winners_path(encoder: str) -> bool:
+    init = inspect.signature(encoders.encoder_class(encoder).__init__)
+    return "winners_backward" in init.parameters
+
+
+def run(args) -> dict[str, dict[str, float]]:
+    device = torch.device("cpu")
+    results = {}
+    for name in args.encoders:
+        paths = {"winners": make_planner(args.preset, name)}
+        if has_winners_path(name):
+            paths["plain"] = make_planner(args.preset, name, winners_backward=False)
+        rates: dict[str, list[float]] = {k: [] for k in paths}
+        for _ in range(args.repeats):
+            for path, planner in paths.items():
+                rates[path].append(train_throughput(planner, args.batch, args.steps, device))
+        results[name] = {f"{k}_samples_per_s": statistics.median(v) for k, v in rates.items()}
+    return results
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--encoders", nargs="+", default=["equivdp3", "pointnet", "blind"])
+    ap.add_argument("--preset", default="cpu")
+    ap.add_argument("--batch", type=int, default=16, help="the cpu recipe's batch size")
+    ap.add_argument("--steps", type=int, default=3, help="timed steps per repeat")
+    ap.add_argument("--repeats", type=int, default=3, help="interleaved repeats per path")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--json", help="write the stamped results here")
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    results = run(args)
+    print(
+        f"{machine.describe()}; torch {torch.__version__}, {args.threads} thread(s), "
+        f"{args.preset} preset, batch {args.batch}, median of {args.repeats} x {args.steps} steps"
+    )
+    print("| Encoder | samples/s, graph on winners | samples/s, graph on every point | ratio |")
+    print("|---|---|---|---|")
+    for name, r in results.items():
+        fast, plain = r["winners_samples_per_s"], r.get("plain_samples_per_s")
+        ratio = f"{fast / plain:.2f}x" if plain else "-"
+        plain_text = f"{plain:.1f}" if plain else "- (no max-pool over points)"
+        print(f"| {name} | {fast:.1f} | {plain_text} | {ratio} |")
+    if args.json:
+        from equivdp3.io import atomic_write_json
+        from equivdp3.stamp import benchmark_record
+
+        record = {"preset": args.preset, "batch": args.batch, "rates": results}
+        atomic_write_json(args.json, benchmark_record(record, threads=args.threads))
+
+
+if __name__ == "__main__":
+    main()
