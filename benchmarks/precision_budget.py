@@ -5,7 +5,8 @@
 
 Per setting (``equivdp3.experts.perturb``): per-step Gaussian noise and constant per-episode
 offsets on the wrist positions and the wrist orientations, and for Task 1 on the base
-velocity commands; each over the same seeded episodes (``seed``, ``seed + 1``, ...), no clouds.
+commands (velocities, or the pelvis goal of ``loco_manip_stance``); each over the same
+seeded episodes (``seed``, ``seed + 1``, ...), no clouds.
 A planner's error can be held against these: it has to stay where the expert still succeeds.
 Prints success with a 95 % Wilson interval and the failure reasons per setting.
 """
@@ -34,15 +35,36 @@ VELOCITY_SETTINGS = [
     *({"vel_noise": s} for s in (0.05, 0.1, 0.2)),
     *({"vel_offset": s} for s in (0.05, 0.1, 0.2)),
 ]
+# a stance goal's entries are x, y (metres) and yaw (radians): one number perturbs all three
+GOAL_SETTINGS = [
+    *({"vel_noise": s * CM} for s in (2, 5, 10)),
+    *({"vel_offset": s * CM} for s in (2, 5, 10)),
+]
 
 
-def label(setting: dict) -> str:
-    """The setting in the units it was chosen in: cm, degrees, m/s (rad/s for wz)."""
+def base_settings(task: str) -> list[dict]:
+    """The base-command settings of a walking task, in the units of its base command."""
+    from equivdp3.spec import TASK_SPECS
+
+    spec = TASK_SPECS[task]
+    if spec.family != "loco_manip":
+        return []
+    return GOAL_SETTINGS if spec.base_command == "stance" else VELOCITY_SETTINGS
+
+
+def label(setting: dict, base_command: str = "velocity") -> str:
+    """The setting in the units it was chosen in: cm, degrees, m/s (rad/s for wz); a stance
+    goal's in cm (and as many hundredths of a radian of yaw)."""
     units = {"pos": (1 / CM, "cm"), "rot": (1 / DEG, "deg"), "vel": (1.0, "m/s")}
+    if base_command == "stance":
+        units["vel"] = (1 / CM, "cm")
     parts = []
     for key, value in setting.items():
         scale, unit = units[key.split("_")[0]]
-        parts.append(f"{key.replace('_', ' ')} {value * scale:g} {unit}")
+        name = key.replace("_", " ")
+        if base_command == "stance":
+            name = name.replace("vel", "goal")
+        parts.append(f"{name} {value * scale:g} {unit}")
     return ", ".join(parts) or "none"
 
 
@@ -51,6 +73,7 @@ def run_setting(task: str, setting: dict, seeds: list[int], env) -> dict:
     from equivdp3.analysis.stats import wilson_interval
     from equivdp3.experts.perturb import Perturbation, PerturbedPolicy
     from equivdp3.sim.record import rollout
+    from equivdp3.spec import TASK_SPECS
 
     pert = Perturbation(**setting)
     reasons: Counter[str] = Counter()
@@ -65,7 +88,7 @@ def run_setting(task: str, setting: dict, seeds: list[int], env) -> dict:
     lo, hi = wilson_interval(ok, len(seeds))
     return {
         "setting": setting,
-        "label": label(setting),
+        "label": label(setting, TASK_SPECS[task].base_command),
         "successes": ok,
         "episodes": len(seeds),
         "wilson_95": [lo, hi],
@@ -76,7 +99,9 @@ def run_setting(task: str, setting: dict, seeds: list[int], env) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--task", default="pick_place", choices=["pick_place", "loco_manip"])
+    ap.add_argument(
+        "--task", default="pick_place", choices=["pick_place", "loco_manip", "loco_manip_stance"]
+    )
     ap.add_argument("--episodes", type=int, default=50)
     ap.add_argument("--seed", type=int, default=8000)
     ap.add_argument("--json", default=None, help="also write the rows here (after each row)")
@@ -92,7 +117,7 @@ def main() -> None:
 
     env = sim.make(args.task, condition="id")
     seeds = list(range(args.seed, args.seed + args.episodes))
-    settings = WRIST_SETTINGS + (VELOCITY_SETTINGS if args.task == "loco_manip" else [])
+    settings = WRIST_SETTINGS + base_settings(args.task)
     if args.only:
         kinds = set(args.only.split(","))
         settings = [s for s in settings if ({k.split("_")[0] for k in s} or {"none"}) <= kinds]

@@ -19,10 +19,10 @@ import inspect
 import statistics
 
 import torch
-from planner import train_throughput  # benchmarks/planner.py
 
 from equivdp3 import encoders, machine
 from equivdp3.policy import DP3Planner, preset
+from planner import train_throughput  # benchmarks/planner.py
 
 
 def make_planner(preset_name: str, encoder: str, **encoder_kwargs) -> DP3Planner:

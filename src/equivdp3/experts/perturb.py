@@ -5,9 +5,10 @@ success under a perturbation tells how precise a planner has to be:
 
 - per step: Gaussian noise on each wrist position entry (std ``pos_noise``, metres), a
   rotation of each wrist target by an angle drawn from N(0, ``rot_noise``) (radians) about a
-  uniform random axis, noise on each base velocity entry (std ``vel_noise``, m/s or rad/s);
+  uniform random axis, noise on each base command entry (std ``vel_noise``: m/s or rad/s
+  for velocities, m or rad for a stance goal);
 - per episode (constant): each wrist moved by ``pos_offset`` in a random direction and
-  rotated by ``rot_offset`` about a random axis; each base velocity entry offset by
+  rotated by ``rot_offset`` about a random axis; each base command entry offset by
   ``vel_offset`` with a random sign.
 
 Hands, base height and torso entries are left alone. Draws come from ``seed``, so the same
