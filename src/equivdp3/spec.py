@@ -118,6 +118,18 @@ TASK_SPECS: dict[str, TaskSpec] = {
             episodes=200,
             base_command="stance",
         ),
+        TaskSpec(
+            "loco_manip_wide",
+            "Task 1 wide",
+            "Task 1 wide (loco-manipulation, stance commands, box anywhere along the shelf)",
+            ("sg1", "sg2", "sg3", "sg4"),
+            "equivdp3.sim.tasks.loco_manip:make_loco_manip_wide",
+            "equivdp3.experts.loco_manip:LocoManipExpert",
+            family="loco_manip",
+            sources=1,
+            episodes=200,
+            base_command="stance",
+        ),
     )
 }
 # the one list of names every layer validates against

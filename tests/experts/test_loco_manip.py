@@ -68,16 +68,15 @@ def test_bad_configs_and_env_are_named():
         LocoManipExpert(env)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("task", ["loco_manip", "loco_manip_stance"])
-def test_expert_completes_an_episode(task):
+def _expert_episode(task: str, seed: int = 0, **options):
+    """One expert episode; returns the expert and the last info."""
     pytest.importorskip("mujoco")
     import equivdp3.sim as sim
     from equivdp3 import experts
 
-    env = sim.make(task, condition="id")
+    env = sim.make(task, condition="id", **options)
     expert = experts.make(task, env)
-    obs, info = env.reset(seed=0, capture_cloud=False)
+    obs, info = env.reset(seed=seed, capture_cloud=False)
     expert.reset()
     for _ in range(env.max_steps):
         command = expert.select_action(obs)
@@ -86,6 +85,13 @@ def test_expert_completes_an_episode(task):
         if terminated or truncated:
             break
     env.close()
+    return expert, info
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", ["loco_manip", "loco_manip_stance"])
+def test_expert_completes_an_episode(task):
+    expert, info = _expert_episode(task)
     assert info["success"], info
     sg = info["subgoals"]
     assert sg["sg1"] < sg["sg2"] < sg["sg3"] <= sg["sg4"] == info["step"]
@@ -94,3 +100,11 @@ def test_expert_completes_an_episode(task):
     assert names[6:8] == ["back_off", "carry"]
     ends = expert.subtask_ends
     assert ends["approach"] < ends["grasp"] < ends["carry"] < ends["place"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("box_y", [-0.06, 0.42])
+def test_expert_solves_the_wide_variant_at_either_end_of_the_shelf(box_y):
+    """``loco_manip_wide``: the box at the ends of its range along the shelf."""
+    _, info = _expert_episode("loco_manip_wide", box_y=(box_y, box_y))
+    assert info["success"], info

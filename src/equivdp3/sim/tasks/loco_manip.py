@@ -20,6 +20,12 @@ in the horizontal plane, counted only after ``sg2`` (the bin stands on the floor
 is 0.9 m above it, so a 3-D distance could only fire after release); ``sg4`` task success, not
 gated on ``sg2``. ``info["subgoals"]`` holds the step each was first reached.
 
+``loco_manip_stance`` (beyond the paper) is Task 1 with pelvis-goal commands
+(``LocoManipStanceEnv``). ``loco_manip_wide`` (beyond the paper) is that variant with the box
+anywhere along the shelf: its centre's y drawn from +-24 cm around the robot's line instead of
++-2.5 cm (as far as the box stays on the shelf), x from +-4 cm instead of +-2.5 cm. Where to
+stand, and where to put the hands, is then visible only in the cloud.
+
 The bin is 0.30 m deep: the G1's wrists cannot reach below about the pelvis height in front of
 the body, and the locomotion policy has no base-height input (the base-height command is
 recorded, not acted on), so the box is released with its bottom about 0.5 m above the rim.
@@ -93,17 +99,27 @@ class LocoManipConfig:
                 )
 
 
+@dataclass(frozen=True)
+class LocoManipWideConfig(LocoManipConfig):
+    """Task 1 with the box anywhere along the shelf (module doc): the shelf spans y in
+    [-0.22, 0.58] and the box is 0.25 m wide in y, so its centre stays within [-0.06, 0.42]."""
+
+    box_x: tuple[float, float] = (0.54, 0.62)
+    box_y: tuple[float, float] = (-0.06, 0.42)
+
+
 class LocoManipEnv(BoxInBinEnv):
     """``equivdp3.sim.make("loco_manip", condition=...)``."""
 
     task = "loco_manip"
+    CONFIG = LocoManipConfig
     SUBGOALS = TASK_SPECS["loco_manip"].subgoals
     LIFT_SUBGOAL = "sg2"
 
     def __init__(self, config: LocoManipConfig | None = None, condition: str = "id") -> None:
         from equivdp3.robot.locomotion import LocomotionConfig, LocomotionController
 
-        self.task_config = c = config or LocoManipConfig()
+        self.task_config = c = config or self.CONFIG()
         legs = LocomotionController(LocomotionConfig(policy=c.policy, torso_limits=c.torso_limits))
         super().__init__(c.env, condition, leg_controller=legs)
         m = self.model
@@ -203,9 +219,22 @@ class LocoManipStanceEnv(LocoManipEnv):
     task = "loco_manip_stance"
 
 
+class LocoManipWideEnv(LocoManipStanceEnv):
+    """``equivdp3.sim.make("loco_manip_wide", condition=...)``: the stance variant with the
+    box anywhere along the shelf (module doc)."""
+
+    task = "loco_manip_wide"
+    CONFIG = LocoManipWideConfig
+
+
 def make_loco_manip_stance(condition: str = "id", **options) -> LocoManipStanceEnv:
     """Factory for ``sim.make``: as ``make_loco_manip``, with stance commands."""
     return make_task_env(LocoManipStanceEnv, LocoManipConfig, condition, options)
+
+
+def make_loco_manip_wide(condition: str = "id", **options) -> LocoManipWideEnv:
+    """Factory for ``sim.make``: as ``make_loco_manip_stance``, with the box along the shelf."""
+    return make_task_env(LocoManipWideEnv, LocoManipWideConfig, condition, options)
 
 
 def make_loco_manip(condition: str = "id", **options) -> LocoManipEnv:
