@@ -140,6 +140,17 @@ def test_pointnet_aug_rotates_in_training_only(clouds):
     assert (z1 - ref).norm() > 1e-3 * ref.norm()  # differs from the unrotated network
 
 
+def test_chunks_never_split_a_pointnet_aug_sample(clouds):
+    """Chunks of 4 clouds asked for, 3 observation steps per sample: chunks hold whole
+    samples (3 clouds), so each sample's steps still share one rotation."""
+    aug = make("pointnet_aug", group=3).train()
+    aug.chunk_points = 4 * clouds.shape[1]
+    batch = clouds.repeat_interleave(3, dim=0)  # 3 samples, each one cloud seen 3 times
+    with torch.no_grad():
+        z = aug(batch).view(3, 3, -1)
+    torch.testing.assert_close(z, z[:, :1].expand_as(z))
+
+
 def test_pointnet_aug_rejects_a_batch_that_splits_a_sample(clouds):
     aug = make("pointnet_aug", group=2).train()
     with pytest.raises(InvalidPointCloud, match="multiple of 2"):
@@ -150,7 +161,7 @@ def test_pointnet_aug_rejects_a_batch_that_splits_a_sample(clouds):
         make("pointnet_aug", group=0)
 
 
-@pytest.mark.parametrize("name", ["equivdp3", "dgcnn", "pct"])
+@pytest.mark.parametrize("name", ["equivdp3", "pointnet", "dgcnn", "pct"])
 def test_batch_chunking_does_not_change_the_latent(name, clouds):
     enc = seeded_encoder(name, 0).eval()
     batch = torch.cat([clouds, clouds.flip(1), 2 * clouds])[:, :32]  # 9 clouds of 32 points

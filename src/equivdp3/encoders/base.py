@@ -75,16 +75,19 @@ class PointCloudEncoder(nn.Module):
     ``invariances`` names the symmetries the encoder has by construction (not by training),
     a subset of {"permutation", "rotation", "translation", "scale"}.
 
-    ``chunk_points``: when set, ``forward`` encodes the batch in chunks of
-    max(1, chunk_points // N) clouds and concatenates. Every encoder treats clouds
-    independently, so the result is the same; the point is that per-point tensors stay a few
-    MB, below the allocator's mmap threshold, instead of hundreds of MB that are page-faulted
-    in anew on every call (that made B = 64 ten times slower than 32 x B = 2 on a CPU).
+    ``chunk_points``: when set, ``forward`` encodes the batch in chunks of about
+    chunk_points // N clouds (a multiple of ``chunk_multiple``, for encoders whose
+    consecutive clouds belong together) and concatenates. Every encoder treats clouds (or
+    those groups) independently, so the result is the same; the point is that per-point
+    tensors stay a few MB, below the allocator's mmap threshold, instead of hundreds of MB
+    that are page-faulted in anew on every call (that made B = 64 ten times slower than
+    32 x B = 2 on a CPU, and PointNet's training step 1.4x slower at batch 16).
     """
 
     latent_dim: int = 128
     invariances: tuple[str, ...] = ("permutation",)
     chunk_points: int | None = None
+    chunk_multiple: int = 1
 
     def forward(self, points: torch.Tensor) -> torch.Tensor:
         check_points(points, self)
@@ -93,7 +96,8 @@ class PointCloudEncoder(nn.Module):
             points = points.to(param.dtype)
         if self.chunk_points is None:
             return self.encode(points)
-        chunk = max(1, self.chunk_points // points.shape[1])
+        m = self.chunk_multiple
+        chunk = max(1, self.chunk_points // points.shape[1] // m) * m
         if points.shape[0] <= chunk:
             return self.encode(points)
         return torch.cat([self.encode(p) for p in points.split(chunk)])

@@ -20,6 +20,8 @@ class PointNetEncoder(PointCloudEncoder):
     each channel's winning point only (``base.winners_max_pool``; 256 of 1024 points), with
     the same values and gradients."""
 
+    chunk_points = 8192  # 8 clouds of 1024 points: a (8, 1024, 256) feature is 8.4 MB
+
     def __init__(
         self,
         latent_dim: int = 128,
@@ -80,7 +82,7 @@ class PointNetAugEncoder(PointNetEncoder):
         super().__init__(latent_dim=latent_dim, widths=widths, winners_backward=winners_backward)
         if group < 1:
             raise ValueError(f"group (observation steps per sample) must be >= 1, got {group}")
-        self.group = group
+        self.group = self.chunk_multiple = group
 
     def encode(self, points: torch.Tensor) -> torch.Tensor:
         if self.training:
