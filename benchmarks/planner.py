@@ -63,10 +63,21 @@ def p95(xs: list[float]) -> float:
 
 
 def make_planner(
-    preset_name: str, encoder: str, device: torch.device, n_points: int, conv_impl: str
+    preset_name: str,
+    encoder: str,
+    device: torch.device,
+    n_points: int,
+    conv_impl: str,
+    **encoder_kwargs,
 ):
     torch.manual_seed(0)
-    cfg = preset(preset_name, encoder=encoder, num_points=n_points, conv_impl=conv_impl)
+    cfg = preset(
+        preset_name,
+        encoder=encoder,
+        num_points=n_points,
+        conv_impl=conv_impl,
+        encoder_kwargs=encoder_kwargs,
+    )
     planner = DP3Planner(cfg, device=device)
     c = planner.config
     planner.fit_normalizers(

@@ -23,6 +23,8 @@ import math  # noqa: E402
 import time  # noqa: E402
 from collections import Counter  # noqa: E402
 
+from equivdp3.spec import TASK_SPECS  # noqa: E402
+
 CM, DEG = 0.01, math.pi / 180
 WRIST_SETTINGS = [
     {},
@@ -44,8 +46,6 @@ GOAL_SETTINGS = [
 
 def base_settings(task: str) -> list[dict]:
     """The base-command settings of a walking task, in the units of its base command."""
-    from equivdp3.spec import TASK_SPECS
-
     spec = TASK_SPECS[task]
     if spec.family != "loco_manip":
         return []
@@ -73,7 +73,6 @@ def run_setting(task: str, setting: dict, seeds: list[int], env) -> dict:
     from equivdp3.analysis.stats import wilson_interval
     from equivdp3.experts.perturb import Perturbation, PerturbedPolicy
     from equivdp3.sim.record import rollout
-    from equivdp3.spec import TASK_SPECS
 
     pert = Perturbation(**setting)
     reasons: Counter[str] = Counter()
@@ -99,9 +98,7 @@ def run_setting(task: str, setting: dict, seeds: list[int], env) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument(
-        "--task", default="pick_place", choices=["pick_place", "loco_manip", "loco_manip_stance"]
-    )
+    ap.add_argument("--task", default="pick_place", choices=list(TASK_SPECS))
     ap.add_argument("--episodes", type=int, default=50)
     ap.add_argument("--seed", type=int, default=8000)
     ap.add_argument("--json", default=None, help="also write the rows here (after each row)")

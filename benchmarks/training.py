@@ -21,18 +21,7 @@ import statistics
 import torch
 
 from equivdp3 import encoders, machine
-from equivdp3.policy import DP3Planner, preset
-from planner import train_throughput  # benchmarks/planner.py
-
-
-def make_planner(preset_name: str, encoder: str, **encoder_kwargs) -> DP3Planner:
-    torch.manual_seed(0)
-    planner = DP3Planner(preset(preset_name, encoder=encoder, encoder_kwargs=encoder_kwargs))
-    c = planner.config
-    planner.fit_normalizers(
-        torch.rand(64, c.action_dim) * 2 - 1, torch.rand(64, c.state_dim) * 2 - 1
-    )
-    return planner
+from planner import make_planner, train_throughput  # benchmarks/planner.py
 
 
 def has_winners_path(encoder: str) -> bool:
@@ -44,9 +33,10 @@ def run(args) -> dict[str, dict[str, float]]:
     device = torch.device("cpu")
     results = {}
     for name in args.encoders:
-        paths = {"winners": make_planner(args.preset, name)}
+        paths = {"winners": make_planner(args.preset, name, device, 1024, "gemm")}
         if has_winners_path(name):
-            paths["plain"] = make_planner(args.preset, name, winners_backward=False)
+            plain = make_planner(args.preset, name, device, 1024, "gemm", winners_backward=False)
+            paths["plain"] = plain
         rates: dict[str, list[float]] = {k: [] for k in paths}
         for _ in range(args.repeats):
             for path, planner in paths.items():
