@@ -1,10 +1,13 @@
 """Planner speed: parameters, chunk latency (encoder + 10 DDIM steps, B = 1), the encoder's
-share of it, the fast inference path against the plain float32 eager path (speed-up and the
-chunk difference), and training throughput at the preset's batch size.
+share of it, each inference path (GEMM fp32, bf16, int8) against the plain float32 eager
+path (speed-up and the chunk difference), the path ``auto`` picks on this machine, and
+training throughput at the preset's batch size. Planning at B = 1 is bound by reading the
+U-Net's weights, so each path's weight bytes per chunk are set against a memory bandwidth
+measured in the same run (a STREAM-like copy): the share of that limit a path reaches.
 
     .venv/bin/python benchmarks/planner.py                       # both presets, every encoder
     .venv/bin/python benchmarks/planner.py --presets cpu --chunks 50
-    .venv/bin/python benchmarks/planner.py --device cuda --fast bf16 --compile
+    .venv/bin/python benchmarks/planner.py --device cuda --paths bf16 --compile
 
 Judged against the paper's real-time budget (160 ms per chunk = 8 steps at 50 Hz), its GPU
 figure (52.2 ms, EquivDP3) and DP3's own code on this CPU (docs/reference.md, "DP3 reference
@@ -19,13 +22,15 @@ import argparse
 import json
 import os
 import statistics
+import tempfile
 import time
 
 import numpy as np
 import torch
 
-from equivdp3 import encoders
+from equivdp3 import encoders, machine
 from equivdp3.policy import DP3Planner, preset
+from equivdp3.policy.fast import weight_bytes
 from equivdp3.train import TRAIN_PRESETS
 
 BUDGET_MS = 160.0
@@ -60,6 +65,15 @@ def timed(fn, n: int, device: torch.device, warmup: int = 1) -> list[float]:
 
 def p95(xs: list[float]) -> float:
     return float(np.percentile(xs, 95))
+
+
+def copy_bandwidth(device: torch.device, mib: int = 512, repeats: int = 5) -> float:
+    """Bytes/s of the best of ``repeats`` copies of a ``mib`` MiB float32 buffer (read +
+    write, as STREAM's copy counts them), at the current thread count."""
+    src = torch.ones(mib * 2**20 // 4, device=device)
+    dst = torch.empty_like(src)
+    best = min(timed(lambda: dst.copy_(src), repeats, device))
+    return 2 * src.numel() * 4 / best
 
 
 def make_planner(
@@ -128,7 +142,7 @@ def train_throughput(planner: DP3Planner, batch_size: int, steps: int, device) -
     return batch_size / statistics.median(times)
 
 
-def run(args) -> list[dict]:
+def run(args, bandwidth: float) -> list[dict]:
     device = torch.device(args.device)
     rng = np.random.default_rng(0)
     rows = []
@@ -163,10 +177,7 @@ def run(args) -> list[dict]:
             )
             with torch.inference_mode():
                 enc = timed(lambda p=planner, x=clouds: p.encoder(x), max(n, 20), device)
-            used = planner.set_inference(args.fast, compile=args.compile)
-            fast = chunk_stats(planner, obs, n, device, seed=0)
-            out = planner.predict_action_chunk(obs, generator=torch.Generator().manual_seed(0))
-            planner.set_inference("fp32")
+            steps = planner.config.num_inference_steps
             row = {
                 "preset": preset_name,
                 "encoder": encoder,
@@ -176,16 +187,28 @@ def run(args) -> list[dict]:
                 "chunks": n,
                 "fp32_median_ms": 1e3 * statistics.median(plain),
                 "fp32_p95_ms": 1e3 * p95(plain),
+                "fp32_weight_bytes_per_chunk": steps * weight_bytes(planner.unet),
                 "gemm_fp32_median_ms": 1e3 * statistics.median(gemm),
                 "gemm_fp32_max_abs_diff": float(np.abs(gemm_out - ref).max()),
+                "gemm_fp32_weight_bytes_per_chunk": steps * weight_bytes(planner.unet),
                 "encoder_ms": 1e3 * statistics.median(enc),
-                "fast_path": used + ("+compile" if args.compile else ""),
-                "fast_median_ms": 1e3 * statistics.median(fast),
-                "fast_p95_ms": 1e3 * p95(fast),
-                "fast_max_abs_diff": float(np.abs(out - ref).max()),
             }
             row["encoder_share"] = row["encoder_ms"] / row["fp32_median_ms"]
-            row["speedup"] = row["fp32_median_ms"] / row["fast_median_ms"]
+            for path in args.paths:
+                planner.set_inference(path, compile=args.compile)
+                times = chunk_stats(planner, obs, n, device, seed=0)
+                out = planner.predict_action_chunk(obs, generator=seed0(0))
+                row[f"{path}_median_ms"] = 1e3 * statistics.median(times)
+                row[f"{path}_p95_ms"] = 1e3 * p95(times)
+                row[f"{path}_speedup"] = row["fp32_median_ms"] / row[f"{path}_median_ms"]
+                row[f"{path}_max_abs_diff"] = float(np.abs(out - ref).max())
+                row[f"{path}_weight_bytes_per_chunk"] = steps * weight_bytes(planner.inference_net)
+            row["auto_path"] = planner.set_inference("auto")
+            planner.set_inference("fp32")
+            for key in [k for k in row if k.endswith("_weight_bytes_per_chunk")]:
+                path = key.removesuffix("_weight_bytes_per_chunk")
+                limit_ms = 1e3 * row[key] / bandwidth
+                row[f"{path}_bandwidth_share"] = limit_ms / row[f"{path}_median_ms"]
             for bs in sorted(batches | plain_batches) if do_train else []:
                 sps = train_throughput(planner, bs, args.train_steps, device)
                 train_row[f"train_sps_gemm_b{bs}"] = sps
@@ -195,30 +218,45 @@ def run(args) -> list[dict]:
     return rows
 
 
-def table(rows: list[dict]) -> str:
+def table(rows: list[dict], paths: list[str]) -> str:
     head = (
-        "| preset | encoder | params (U-Net / encoder) | plain fp32 chunk median / p95 ms | "
-        "encoder ms (share) | GEMM fp32 ms (max diff) | fast path | fast median / p95 ms | speed-up | "
-        "max diff | train samples/s (GEMM; plain) |"
+        "| preset | encoder | params (U-Net / encoder) | encoder ms (share) | path | "
+        "chunk median / p95 ms | speed-up | max diff | weight MB per chunk | "
+        "share of bandwidth limit |"
     )
-    lines = [head, "|" + "---|" * 11]
+    lines = [head, "|" + "---|" * 10]
     for r in rows:
-        parts = []
-        for k, v in r.items():
-            if k.startswith("train_sps_gemm"):
-                bs = k.rsplit("b", 1)[1]
-                plain = r.get(f"train_sps_torch_b{bs}")
-                parts.append(f"b{bs}: {v:.1f}" + (f" ({plain:.1f})" if plain else ""))
-        train = ", ".join(parts)
-        lines.append(
+        first = (
             f"| {r['preset']} | {r['encoder']} | {r['params_total'] / 1e6:.2f}M "
             f"({r['params_unet'] / 1e6:.2f}M / {r['params_encoder'] / 1e3:.1f}k) | "
-            f"{r['fp32_median_ms']:.1f} / {r['fp32_p95_ms']:.1f} | "
-            f"{r['encoder_ms']:.2f} ({100 * r['encoder_share']:.1f}%) | "
-            f"{r['gemm_fp32_median_ms']:.1f} ({r['gemm_fp32_max_abs_diff']:.0e}) | {r['fast_path']} | "
-            f"{r['fast_median_ms']:.1f} / {r['fast_p95_ms']:.1f} | {r['speedup']:.2f}x | "
-            f"{r['fast_max_abs_diff']:.1e} | {train or '-'} |"
+            f"{r['encoder_ms']:.2f} ({100 * r['encoder_share']:.1f}%) "
         )
+        for path in ["fp32", "gemm_fp32", *paths]:
+            name = {"fp32": "plain fp32", "gemm_fp32": "GEMM fp32"}.get(path, path)
+            if path == {"fp32": "gemm_fp32"}.get(r["auto_path"], r["auto_path"]):
+                name += " (auto)"
+            p95_ms = r.get(f"{path}_p95_ms")
+            diff = r.get(f"{path}_max_abs_diff")
+            mb = r[f"{path}_weight_bytes_per_chunk"]
+            share = r.get(f"{path}_bandwidth_share")
+            lines.append(
+                (first if path == "fp32" else "| | | | ")
+                + f"| {name} | {r[f'{path}_median_ms']:.1f}"
+                + (f" / {p95_ms:.1f}" if p95_ms else "")
+                + f" | {r['fp32_median_ms'] / r[f'{path}_median_ms']:.2f}x | "
+                + (f"{diff:.1e}" if diff is not None else "-")
+                + f" | {mb / 1e6:.0f} | "
+                + (f"{100 * share:.0f}%" if share is not None else "-")
+                + " |"
+            )
+        train = [
+            f"b{k.rsplit('b', 1)[1]}: {v:.1f}"
+            + (f" ({r[p]:.1f})" if (p := f"train_sps_torch_b{k.rsplit('b', 1)[1]}") in r else "")
+            for k, v in r.items()
+            if k.startswith("train_sps_gemm")
+        ]
+        if train:
+            lines.append(f"| | | | | training samples/s (GEMM; plain): {', '.join(train)} |||||")
     return "\n".join(lines)
 
 
@@ -230,7 +268,9 @@ def main() -> None:
     ap.add_argument("--points", type=int, default=1024)
     ap.add_argument("--chunks", type=int, default=30, help="chunks timed per path (cpu)")
     ap.add_argument("--paper-chunks", type=int, default=20, help="chunks per path (paper)")
-    ap.add_argument("--fast", default="auto", choices=["fp32", "bf16", "auto"])
+    ap.add_argument(
+        "--paths", nargs="*", default=["bf16", "int8"], help="inference paths besides fp32"
+    )
     ap.add_argument("--compile", action="store_true", help="torch.compile the U-Net too")
     ap.add_argument("--train-steps", type=int, default=2, help="timed steps (0: skip)")
     ap.add_argument(
@@ -242,7 +282,11 @@ def main() -> None:
     )
     ap.add_argument("--paper-train-encoders", nargs="*", default=["equivdp3"])
     ap.add_argument("--threads", type=int, default=None)
-    ap.add_argument("--json", default=None, help="also write the rows here")
+    ap.add_argument(
+        "--json",
+        default="docs/results/benchmarks/planner.json",
+        help="write the rows and the stamp here ('' for nowhere)",
+    )
     ap.add_argument(
         "--clock",
         default="wall",
@@ -257,14 +301,18 @@ def main() -> None:
     if args.threads:
         torch.set_num_threads(args.threads)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    # auto decides as on a machine that never measured: a fresh cache for this run
+    os.environ["EQUIVDP3_CACHE_DIR"] = tempfile.mkdtemp(prefix="equivdp3-bench-")
+    bandwidth = copy_bandwidth(torch.device(args.device))
     print(
-        f"# torch {torch.__version__}, device {args.device}, threads {torch.get_num_threads()}, "
-        f"clock {args.clock}, load average {load:.1f}",
+        f"# {machine.describe()}\n# torch {torch.__version__}, device {args.device}, "
+        f"threads {torch.get_num_threads()}, clock {args.clock}, load average {load:.1f}, "
+        f"copy bandwidth {bandwidth / 1e9:.1f} GB/s",
         flush=True,
     )
-    rows = run(args)
+    rows = run(args, bandwidth)
     print()
-    print(table(rows))
+    print(table(rows, args.paths))
     print(
         f"\nbudget {BUDGET_MS:.0f} ms per chunk; paper GPU {PAPER_GPU_MS} ms; DP3 on this CPU "
         f"{DP3_CPU_CHUNK_S[0]}-{DP3_CPU_CHUNK_S[1]} s per paper chunk, "
@@ -275,7 +323,9 @@ def main() -> None:
         from equivdp3.stamp import benchmark_record
 
         threads = torch.get_num_threads()
-        atomic_write_json(args.json, benchmark_record(rows, device=args.device, threads=threads))
+        record = benchmark_record(rows, device=args.device, threads=threads)
+        record["copy_bandwidth_bytes_per_s"] = bandwidth
+        atomic_write_json(args.json, record)
 
 
 if __name__ == "__main__":

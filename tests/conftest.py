@@ -5,6 +5,13 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+
+@pytest.fixture(autouse=True)
+def _own_cache_dir(tmp_path_factory, monkeypatch):
+    """Per-machine measurements (auto's inference path) go to a fresh folder, never ~/.cache."""
+    monkeypatch.setenv("EQUIVDP3_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
+
+
 FAULT_ENDS = ("resumed", "named error")
 
 

@@ -117,7 +117,11 @@ def eval_cmd(
     video: Annotated[int, typer.Option(help="Record videos of the first K episodes.")] = 0,
     device: Annotated[str, typer.Option(help="torch device for the planner.")] = "cpu",
     precision: Annotated[
-        str, typer.Option(help="Planner inference path: fp32, bf16 or auto (bf16 where it pays).")
+        str,
+        typer.Option(
+            help="Planner inference path: fp32, bf16, int8 or auto (the fastest, timed once "
+            "per machine, for U-Nets of 20M+ parameters)."
+        ),
     ] = "auto",
     max_steps: Annotated[
         int | None, typer.Option(help="Cap episodes below the task limit (smoke runs).")

@@ -53,3 +53,12 @@ def describe() -> str:
     info = cpu_info()
     flags = " ".join(info["flags"]) or "none of " + " ".join(FLAGS_OF_INTEREST)
     return f"{info['model']}, {info['cpus']} CPUs, flags: {flags}"
+
+
+def cache_dir() -> Path:
+    """Where per-machine measurements are kept: ``$EQUIVDP3_CACHE_DIR``, else
+    ``$XDG_CACHE_HOME/equivdp3``, else ``~/.cache/equivdp3``."""
+    if os.environ.get("EQUIVDP3_CACHE_DIR"):
+        return Path(os.environ["EQUIVDP3_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "equivdp3"

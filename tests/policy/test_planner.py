@@ -16,7 +16,13 @@ from equivdp3.policy import (
     PolicyConfigError,
     preset,
 )
-from equivdp3.policy.fast import GemmConv1d, inference_copy
+from equivdp3.policy.fast import (
+    GemmConv1d,
+    Int8Matmul,
+    inference_copy,
+    int8_available,
+    weight_bytes,
+)
 from equivdp3.policy.normalizer import MinMaxNormalizer
 from equivdp3.policy.planner import apply_deadband
 from equivdp3.policy.unet import ConditionalUnet1D
@@ -276,13 +282,110 @@ def test_config_validation_names_the_field():
         preset("cpu", down_dims=(12, 24, 48))
 
 
-def test_auto_precision_follows_the_cpu_flags(monkeypatch):
-    """``auto`` takes the bf16 copy only where the CPU has AMX bf16 tiles (faked both ways)."""
+needs_int8 = pytest.mark.skipif(not int8_available(), reason="torch lacks the FBGEMM engine")
+
+
+@needs_int8
+def test_int8_path_quantises_the_large_convolutions_and_stays_close():
+    torch.manual_seed(0)
+    unet = ConditionalUnet1D(4, 20, (16, 32, 64), 5, 8, 16).eval()
+    net = inference_copy(unet, torch.int8)
+    quantised = [m for m in net.modules() if isinstance(m, Int8Matmul)]
+    convs = [m for m in unet.modules() if isinstance(m, torch.nn.Conv1d | torch.nn.ConvTranspose1d)]
+    largest = max(m.weight.numel() for m in convs)
+    assert len(quantised) == sum(m.weight.numel() >= 0.1 * largest for m in convs) > 0
+    assert weight_bytes(net) < 0.5 * weight_bytes(unet)  # int8 holds most of the weights
+    x, c, k = torch.randn(2, 16, 4), torch.randn(2, 20), torch.tensor([3, 50])
+    with torch.no_grad():
+        ref, out = unet(x, k, c), net(x, k, c)
+    assert out.dtype == torch.float32
+    err = (out - ref).abs().max() / ref.abs().max()
+    assert 0 < err < 0.03, err  # int8 rounding is there, and small
+    # a planner plans on it from the same noise, close to fp32
+    planner = tiny()
+    history = [obs(np.random.default_rng(1)), obs(np.random.default_rng(2))]
+    g = torch.Generator
+    ref_chunk = planner.predict_action_chunk(history, generator=g().manual_seed(5))
+    assert planner.set_inference("int8") == "int8"
+    chunk = planner.predict_action_chunk(history, generator=g().manual_seed(5))
+    assert 0 < np.abs(chunk - ref_chunk).max() < 0.05
+
+
+def test_explicit_precisions_are_checked():
+    from equivdp3.policy.planner import resolve_precision
+
+    unet = ConditionalUnet1D(4, 20, (16, 32, 64), 5, 8, 16)
+    inputs = (torch.randn(1, 16, 4), torch.tensor(0), torch.randn(1, 20))
+    with pytest.raises(PolicyConfigError, match="int8 is a CPU path"):
+        resolve_precision("int8", unet, "cuda", inputs)
+    with pytest.raises(PolicyConfigError, match="precision must be one of"):
+        resolve_precision("fp16", unet, "cpu", inputs)
+    assert resolve_precision("bf16", unet, "cpu", inputs) == "bf16"  # asked for: honoured
+
+
+def test_auto_times_the_candidates_once_per_machine_and_never_picks_slower(monkeypatch, tmp_path):
+    """``auto`` on a CPU: the fastest candidate by timing, only when clearly faster than
+    fp32, cached per machine; capabilities and timings faked both ways."""
     from equivdp3.policy import planner as planner_module
 
+    monkeypatch.setenv("EQUIVDP3_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(planner_module, "AUTO_MIN_PARAMS", 0)
     planner = tiny("proprio")
-    monkeypatch.setattr(planner_module, "AUTO_BF16_MIN_PARAMS", 0)
-    monkeypatch.setattr(planner_module, "has_cpu_flag", lambda flag: flag != "amx_bf16")
-    assert planner.set_inference("auto") == "fp32"  # AVX512-BF16 and the rest are not enough
+    timings = []
+
+    def fake_times(seconds):
+        def time_paths(unet, candidates, inputs):
+            timings.append(list(candidates))
+            return {p: seconds[p] for p in candidates}
+
+        return time_paths
+
+    def never(*args):
+        raise AssertionError("timed although the answer was known")
+
+    # no bf16 units and no int8 engine: fp32 without timing anything
+    monkeypatch.setattr(planner_module, "has_cpu_flag", lambda flag: False)
+    monkeypatch.setattr(planner_module, "int8_available", lambda: False)
+    monkeypatch.setattr(planner_module, "time_paths", never)
+    assert planner.set_inference("auto") == "fp32"
+    # AVX512-BF16 without AMX: bf16 is timed, and taken only where it pays
+    monkeypatch.setattr(planner_module, "has_cpu_flag", lambda flag: flag == "avx512_bf16")
+    monkeypatch.setattr(planner_module, "time_paths", fake_times({"fp32": 1.0, "bf16": 1.3}))
+    assert planner.set_inference("auto") == "fp32"  # emulated-speed bf16: never slower
+    assert timings == [["fp32", "bf16"]]
+    # int8 too, and faster: taken, written to the cache, read back without timing
+    monkeypatch.setattr(planner_module, "int8_available", lambda: True)
+    seconds = {"fp32": 1.0, "bf16": 0.5, "int8": 0.3}
+    monkeypatch.setattr(planner_module, "time_paths", fake_times(seconds))
+    assert planner.set_inference("auto") == "int8"
+    assert timings[-1] == ["fp32", "bf16", "int8"]
+    cache = json.loads((tmp_path / "inference_paths.json").read_text())
+    assert [v["choice"] for v in cache.values()] == ["fp32", "int8"]
+    monkeypatch.setattr(planner_module, "time_paths", never)
+    assert planner.set_inference("auto") == "int8"
+    # a damaged cache is measured again; a gain inside the margin is not taken
+    (tmp_path / "inference_paths.json").write_text("{not json")
+    seconds = {"fp32": 1.0, "bf16": 0.97, "int8": 0.95}
+    monkeypatch.setattr(planner_module, "time_paths", fake_times(seconds))
+    assert planner.set_inference("auto") == "fp32"
+    # AMX tiles (another machine, so another cache): bf16 is timed against the others too
+    monkeypatch.setenv("EQUIVDP3_CACHE_DIR", str(tmp_path / "amx"))
     monkeypatch.setattr(planner_module, "has_cpu_flag", lambda flag: flag == "amx_bf16")
+    seconds = {"fp32": 1.0, "bf16": 0.4, "int8": 0.5}
+    monkeypatch.setattr(planner_module, "time_paths", fake_times(seconds))
     assert planner.set_inference("auto") == "bf16"
+
+
+def test_auto_measures_for_real(monkeypatch, tmp_path):
+    """The real timing on this machine: one of this CPU's candidates, the same on a rerun."""
+    from equivdp3.policy import planner as planner_module
+
+    monkeypatch.setenv("EQUIVDP3_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(planner_module, "AUTO_MIN_PARAMS", 0)
+    planner = tiny("proprio")
+    choice = planner.set_inference("auto")
+    assert choice in planner_module.cpu_candidates()
+    (entry,) = json.loads((tmp_path / "inference_paths.json").read_text()).values()
+    assert set(entry["seconds"]) == set(planner_module.cpu_candidates())
+    assert all(v > 0 for v in entry["seconds"].values())
+    assert planner.set_inference("auto") == choice

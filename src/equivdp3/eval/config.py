@@ -7,6 +7,7 @@ from typing import Any
 
 from equivdp3.eval.exceptions import EvalConfigError
 from equivdp3.eval.probes import PROBES
+from equivdp3.policy.config import PRECISIONS
 from equivdp3.spec import CONDITIONS, TASKS
 
 RUNNERS = ("sync", "threaded")
@@ -30,7 +31,7 @@ class EvalConfig:
     workers: int = 1
     video: int = 0
     device: str = "cpu"
-    precision: str = "auto"  # planner inference path: fp32, bf16 or auto (DP3Planner.set_inference)
+    precision: str = "auto"  # planner inference path, one of PRECISIONS (DP3Planner.set_inference)
     progress: bool = True
     max_steps: int | None = None
     allow_mixed_precision: bool = False  # resume a log written with another precision/device
@@ -61,8 +62,10 @@ class EvalConfig:
             raise EvalConfigError(
                 f"max_steps must be None or a positive int, got {self.max_steps!r}"
             )
-        if self.precision not in ("fp32", "bf16", "auto"):
-            raise EvalConfigError(f"precision must be fp32, bf16 or auto, got {self.precision!r}")
+        if self.precision not in PRECISIONS:
+            raise EvalConfigError(
+                f"precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}"
+            )
         if self.policy == "expert" and self.task is None:
             raise EvalConfigError("--policy expert needs --task (pick_place or loco_manip)")
         if self.probe not in PROBES:

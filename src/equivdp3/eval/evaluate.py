@@ -26,6 +26,7 @@ from equivdp3.eval.log import EpisodeLog, LogIdentity, output_lock
 from equivdp3.eval.parallel import run_episodes
 from equivdp3.eval.target import Target, resolve
 from equivdp3.eval.worker import WorkerSpec, video_path
+from equivdp3.policy.config import AUTO_MIN_PARAMS
 from equivdp3.stamp import stamp
 
 
@@ -56,14 +57,20 @@ def _threads() -> int | None:
 
 
 def planned_precision(cfg: EvalConfig, target: Target) -> str | None:
-    """The inference path a planner's workers will take (``auto`` resolved here, from the
-    saved U-Net size and this machine), so a resume can refuse to mix paths."""
+    """The inference path a planner's workers will take (``auto`` resolved here, once, on a
+    U-Net of the saved architecture on this machine), so a resume can refuse to mix paths
+    and every worker plans on the same one."""
     if target.kind == "expert":
         return None
-    from equivdp3.policy.planner import resolve_precision
+    from equivdp3.policy import DP3Planner, PlannerConfig
 
+    if cfg.precision != "auto":
+        return cfg.precision
     meta = json.loads((Path(target.policy_dir) / "config.json").read_text())
-    return resolve_precision(cfg.precision, int(meta.get("unet_parameters", 0)), cfg.device)
+    if int(meta.get("unet_parameters", 0)) < AUTO_MIN_PARAMS:
+        return "fp32"  # what auto means for a small U-Net, without building one
+    planner = DP3Planner(PlannerConfig.from_dict(meta["planner"]), device=cfg.device)
+    return planner.set_inference("auto")
 
 
 def evaluate(cfg: EvalConfig) -> dict[str, Any]:
@@ -97,7 +104,7 @@ def evaluate(cfg: EvalConfig) -> dict[str, Any]:
             seed=cfg.seed,
             runner=cfg.runner,
             device=cfg.device,
-            precision=cfg.precision,
+            precision=ident.precision or cfg.precision,
             max_steps=cfg.max_steps,
             video=cfg.video,
             video_dir=str(out / "videos"),

@@ -31,16 +31,16 @@ from torch.nn import functional as F
 
 from equivdp3 import encoders
 from equivdp3.io import atomic_write, atomic_write_json
-from equivdp3.machine import has_cpu_flag
-from equivdp3.policy.config import PlannerConfig
+from equivdp3.machine import cache_dir, cpu_info, has_cpu_flag
+from equivdp3.policy.config import AUTO_MIN_PARAMS, PRECISIONS, PlannerConfig
 from equivdp3.policy.exceptions import CheckpointMismatch, InvalidObservation, PolicyConfigError
-from equivdp3.policy.fast import inference_copy
+from equivdp3.policy.fast import cast_inputs, int8_available, path_copy, time_paths
 from equivdp3.policy.normalizer import IsotropicScale, MinMaxNormalizer
 from equivdp3.policy.unet import ConditionalUnet1D
 
 FORMAT = "equivdp3.policy/1"
-PRECISIONS = ("fp32", "bf16", "auto")
-AUTO_BF16_MIN_PARAMS = 20_000_000
+AUTO_MIN_GAIN = 0.9  # auto leaves fp32 only for a path at most this fraction of its time
+AUTO_CACHE = "inference_paths.json"
 
 
 def build_encoder(config: PlannerConfig) -> encoders.PointCloudEncoder:
@@ -56,29 +56,78 @@ def build_encoder(config: PlannerConfig) -> encoders.PointCloudEncoder:
     return encoders.make(config.encoder, **kwargs)
 
 
-def bf16_matrix_units(device: torch.device) -> bool:
-    """True where bf16 matmuls are native: CUDA with bf16, or a CPU with AMX bf16 tiles
-    (read from the CPU's own flags). AVX512-BF16 alone is not enough, and neither is
-    ``mkldnn._is_mkldnn_bf16_supported`` (true on any AVX-512 CPU): on an AVX-512F-only
-    Xeon the bf16 copy was emulated and planned 22-25 % slower than fp32."""
-    if device.type == "cuda":
-        return torch.cuda.is_bf16_supported()
-    if device.type == "cpu":
-        return has_cpu_flag("amx_bf16")
-    return False
+def cpu_candidates() -> list[str]:
+    """The paths worth timing on this CPU: fp32; bf16 where the CPU multiplies bf16 itself
+    (AMX tiles or AVX512-BF16, read from its flags; elsewhere bf16 is emulated, 22-25 %
+    slower than fp32 on an AVX-512F-only Xeon); int8 where torch has the FBGEMM engine."""
+    out = ["fp32"]
+    if has_cpu_flag("amx_bf16") or has_cpu_flag("avx512_bf16"):
+        out.append("bf16")
+    if int8_available():
+        out.append("int8")
+    return out
 
 
-def resolve_precision(precision: str, unet_parameters: int, device: str | torch.device) -> str:
-    """The inference path ``precision`` means for a U-Net of this size on ``device``: ``auto``
-    is bf16 where the device has bf16 matrix units and the U-Net has at least
-    ``AUTO_BF16_MIN_PARAMS`` parameters (weight traffic dominates), else fp32 (small networks
-    are bound by per-op overhead, which casts only add to)."""
+def resolve_precision(
+    precision: str, unet: nn.Module, device: str | torch.device, inputs: tuple
+) -> str:
+    """The inference path ``precision`` means for ``unet`` on ``device``. ``auto``: fp32
+    for U-Nets under ``AUTO_MIN_PARAMS`` (casts only add to their overhead); bf16 on CUDA
+    with bf16; on a CPU the fastest of ``cpu_candidates`` in a short timing of the U-Net
+    on ``inputs`` (x, step, cond), cached per machine, torch, thread count and U-Net in
+    ``machine.cache_dir()``. A path is taken only when it needs at most ``AUTO_MIN_GAIN``
+    of fp32's time, so auto is never slower than fp32 beyond timing noise."""
+    device = torch.device(device)
     if precision not in PRECISIONS:
         raise PolicyConfigError(f"precision must be one of {PRECISIONS}, got {precision!r}")
+    if precision == "int8" and (device.type != "cpu" or not int8_available()):
+        raise PolicyConfigError(
+            "precision int8 is a CPU path through torch's FBGEMM engine; this device or "
+            f"torch build lacks it (device {device}, engines "
+            f"{torch.backends.quantized.supported_engines}): use fp32, bf16 or auto"
+        )
     if precision != "auto":
         return precision
-    big = unet_parameters >= AUTO_BF16_MIN_PARAMS
-    return "bf16" if big and bf16_matrix_units(torch.device(device)) else "fp32"
+    if sum(p.numel() for p in unet.parameters()) < AUTO_MIN_PARAMS:
+        return "fp32"
+    if device.type == "cuda":
+        return "bf16" if torch.cuda.is_bf16_supported() else "fp32"
+    candidates = cpu_candidates() if device.type == "cpu" else ["fp32"]
+    if len(candidates) == 1:
+        return "fp32"
+    return measured_choice(unet, candidates, inputs)
+
+
+def measured_choice(unet: nn.Module, candidates: list[str], inputs: tuple) -> str:
+    """``auto``'s pick on a CPU from ``time_paths``, read from or written to the cache."""
+    info = cpu_info()
+    shapes = [tuple(t.shape) for t in inputs]
+    n_params = sum(p.numel() for p in unet.parameters())
+    key = (
+        f"{info['model']} | {' '.join(info['flags'])} | torch {torch.__version__} | "
+        f"threads {torch.get_num_threads()} | {type(unet).__name__} {n_params} {shapes} | "
+        + " ".join(candidates)
+    )
+    path = cache_dir() / AUTO_CACHE
+    try:
+        cache = json.loads(path.read_text())
+    except (OSError, ValueError):
+        cache = {}
+    if not isinstance(cache, dict):
+        cache = {}
+    entry = cache.get(key)
+    if isinstance(entry, dict) and entry.get("choice") in candidates:
+        return entry["choice"]
+    seconds = time_paths(unet, candidates, inputs)
+    best = min(seconds, key=seconds.get)
+    choice = best if seconds[best] <= AUTO_MIN_GAIN * seconds["fp32"] else "fp32"
+    cache[key] = {"choice": choice, "seconds": seconds}
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_json(path, cache)
+    except OSError:
+        pass  # a read-only home: measure again next time
+    return choice
 
 
 def apply_deadband(x: torch.Tensor, band: torch.Tensor) -> torch.Tensor:
@@ -257,16 +306,14 @@ class DP3Planner(nn.Module):
     def set_inference(self, precision: str = "fp32", compile: bool = False) -> str:
         """Choose the inference path; returns the precision in use.
 
-        ``fp32``: the plain eager path. ``bf16``: ``fast.inference_copy`` of the U-Net, bf16
-        weights with convolutions as GEMMs (B = 1 planning is bound by reading the weights;
-        the encoder, the conditioning and the DDIM update stay float32). ``auto``: see
-        ``resolve_precision``. ``compile`` wraps
-        the U-Net in torch.compile (CUDA: mode "reduce-overhead", i.e. CUDA graphs). Call it
-        again after changing the weights: the bf16 copy is taken now."""
-        precision = resolve_precision(precision, self.num_parameters(self.unet), self.device)
-        net: nn.Module | None = None
-        if precision == "bf16":
-            net = inference_copy(self.unet, torch.bfloat16)
+        ``fp32``: the plain eager path. ``bf16`` / ``int8``: ``fast.inference_copy`` of the
+        U-Net with convolutions as GEMMs, its weights in bf16 / its large convolutions' in
+        int8 (B = 1 planning is bound by reading the weights; the encoder, the conditioning
+        and the DDIM update stay float32). ``auto``: see ``resolve_precision``. ``compile``
+        wraps the U-Net in torch.compile (CUDA: mode "reduce-overhead", i.e. CUDA graphs).
+        Call it again after changing the weights: the copy is taken now."""
+        precision = resolve_precision(precision, self.unet, self.device, self.example_inputs())
+        net = path_copy(self.unet, precision)
         if compile:
             base = net if net is not None else self.unet
             mode = "reduce-overhead" if self.device.type == "cuda" else None
@@ -274,6 +321,11 @@ class DP3Planner(nn.Module):
         self._fast_unet = net
         self.precision = precision
         return precision
+
+    @property
+    def inference_net(self) -> nn.Module:
+        """The U-Net the current inference path plans with (``set_inference``)."""
+        return self._fast_unet if self._fast_unet is not None else self.unet
 
     @torch.inference_mode()
     def sample(
@@ -306,14 +358,21 @@ class DP3Planner(nn.Module):
         """The DDIM chain (deterministic, eta = 0) from ``noise`` (B, H, A) under ``cond``
         (B, C) to the normalised window: what ``sample`` and the sensitivity measure share."""
         _, scheduler = self._schedulers()
-        net = self._fast_unet if self._fast_unet is not None else self.unet
-        dtype = torch.bfloat16 if self.precision == "bf16" else torch.float32
+        net = self.inference_net
         scheduler.set_timesteps(self.config.num_inference_steps)
-        x, cond_n = noise, cond.to(dtype)
+        x = noise
         for k in scheduler.timesteps:
-            out = net(x.to(dtype), k.to(self.device), cond_n).float()
+            out = net(*cast_inputs((x, k.to(self.device), cond), self.precision)).float()
             x = scheduler.step(out, k, x, eta=0.0).prev_sample
         return x
+
+    def example_inputs(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """A B = 1 U-Net call's (x, step, cond), for timing the inference paths."""
+        c, gen = self.config, torch.Generator().manual_seed(0)
+        x = torch.randn(1, c.horizon, c.action_dim, generator=gen)
+        cond = torch.randn(1, self.cond_dim, generator=gen)
+        step = torch.tensor(0)
+        return x.to(self.device), step.to(self.device), cond.to(self.device)
 
     # ---------------------------------------------------------------- save / load
     def num_parameters(self, module: nn.Module | None = None) -> int:
