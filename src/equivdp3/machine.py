@@ -48,6 +48,12 @@ def has_cpu_flag(flag: str) -> bool:
     return flag in cpu_info()["flags"]
 
 
+def has_bf16_units() -> bool:
+    """Whether this CPU multiplies bf16 itself (AMX tiles or AVX512-BF16 dot products);
+    elsewhere torch emulates bf16 and it is slower than float32."""
+    return has_cpu_flag("amx_bf16") or has_cpu_flag("avx512_bf16")
+
+
 def describe() -> str:
     """One line for a benchmark's header: model, usable CPUs, the flags of interest."""
     info = cpu_info()

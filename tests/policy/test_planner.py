@@ -326,6 +326,7 @@ def test_explicit_precisions_are_checked():
 def test_auto_times_the_candidates_once_per_machine_and_never_picks_slower(monkeypatch, tmp_path):
     """``auto`` on a CPU: the fastest candidate by timing, only when clearly faster than
     fp32, cached per machine; capabilities and timings faked both ways."""
+    from equivdp3 import machine
     from equivdp3.policy import planner as planner_module
 
     monkeypatch.setenv("EQUIVDP3_CACHE_DIR", str(tmp_path))
@@ -344,12 +345,12 @@ def test_auto_times_the_candidates_once_per_machine_and_never_picks_slower(monke
         raise AssertionError("timed although the answer was known")
 
     # no bf16 units and no int8 engine: fp32 without timing anything
-    monkeypatch.setattr(planner_module, "has_cpu_flag", lambda flag: False)
+    monkeypatch.setattr(machine, "has_cpu_flag", lambda flag: False)
     monkeypatch.setattr(planner_module, "int8_available", lambda: False)
     monkeypatch.setattr(planner_module, "time_paths", never)
     assert planner.set_inference("auto") == "fp32"
     # AVX512-BF16 without AMX: bf16 is timed, and taken only where it pays
-    monkeypatch.setattr(planner_module, "has_cpu_flag", lambda flag: flag == "avx512_bf16")
+    monkeypatch.setattr(machine, "has_cpu_flag", lambda flag: flag == "avx512_bf16")
     monkeypatch.setattr(planner_module, "time_paths", fake_times({"fp32": 1.0, "bf16": 1.3}))
     assert planner.set_inference("auto") == "fp32"  # emulated-speed bf16: never slower
     assert timings == [["fp32", "bf16"]]
@@ -370,7 +371,7 @@ def test_auto_times_the_candidates_once_per_machine_and_never_picks_slower(monke
     assert planner.set_inference("auto") == "fp32"
     # AMX tiles (another machine, so another cache): bf16 is timed against the others too
     monkeypatch.setenv("EQUIVDP3_CACHE_DIR", str(tmp_path / "amx"))
-    monkeypatch.setattr(planner_module, "has_cpu_flag", lambda flag: flag == "amx_bf16")
+    monkeypatch.setattr(machine, "has_cpu_flag", lambda flag: flag == "amx_bf16")
     seconds = {"fp32": 1.0, "bf16": 0.4, "int8": 0.5}
     monkeypatch.setattr(planner_module, "time_paths", fake_times(seconds))
     assert planner.set_inference("auto") == "bf16"

@@ -21,7 +21,8 @@ def _one_thread(one_thread):
 def shapes_runs(tmp_path_factory):
     """Blind and EquivDP3 planners trained on the shapes task (where the right chunk depends
     only on the shape in view), EquivDP3 again with the autograd graph on every point
-    ("equivdp3_plain", the encoder's ``winners_backward=False``), and an unseen test store."""
+    ("equivdp3_plain", the encoder's ``winners_backward=False``) and under bf16 autocast
+    ("equivdp3_bf16"), and an unseen test store."""
     import torch
 
     threads = torch.get_num_threads()
@@ -33,9 +34,10 @@ def shapes_runs(tmp_path_factory):
             root / "test.zarr", n_episodes=16, n_points=SHAPES_POINTS, seed=1
         )
     }
-    runs = {"blind": ("blind", {}), "equivdp3": ("equivdp3", {})}
-    runs["equivdp3_plain"] = ("equivdp3", {"encoder_kwargs": {"winners_backward": False}})
-    for name, (encoder, overrides) in runs.items():
+    runs = {"blind": ("blind", {}, {}), "equivdp3": ("equivdp3", {}, {})}
+    runs["equivdp3_plain"] = ("equivdp3", {"encoder_kwargs": {"winners_backward": False}}, {})
+    runs["equivdp3_bf16"] = ("equivdp3", {}, {"precision": "bf16"})
+    for name, (encoder, overrides, train_overrides) in runs.items():
         cfg = make_config(
             train_set,
             root / name,
@@ -46,6 +48,7 @@ def shapes_runs(tmp_path_factory):
             lr=1e-3,
             warmup_steps=10,
             policy_overrides={"down_dims": (32, 64, 128), "step_embed_dim": 32, **overrides},
+            **train_overrides,
         )
         out[name] = train(cfg, progress=False)
     torch.set_num_threads(threads)

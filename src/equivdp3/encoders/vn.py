@@ -187,8 +187,8 @@ class VNBlock(nn.Module):
     def forward(self, v: torch.Tensor) -> torch.Tensor:
         w = self.linear.weight.to(v.dtype)
         g = self.gate
-        y = F.linear(v, w)
-        q = F.linear(v, g.direction.weight.to(v.dtype) @ w)
+        y = F.linear(v, w).to(v.dtype)
+        q = F.linear(v, g.direction.weight.to(v.dtype) @ w).to(v.dtype)
         return _gate(y, q, g.alpha, g.surrogate_temperature, g.eps, inplace=True)
 
 

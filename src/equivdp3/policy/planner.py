@@ -31,7 +31,7 @@ from torch.nn import functional as F
 
 from equivdp3 import encoders
 from equivdp3.io import atomic_write, atomic_write_json
-from equivdp3.machine import cache_dir, cpu_info, has_cpu_flag
+from equivdp3.machine import cache_dir, cpu_info, has_bf16_units
 from equivdp3.policy.config import AUTO_MIN_PARAMS, PRECISIONS, PlannerConfig
 from equivdp3.policy.exceptions import CheckpointMismatch, InvalidObservation, PolicyConfigError
 from equivdp3.policy.fast import cast_inputs, int8_available, path_copy, time_paths
@@ -61,7 +61,7 @@ def cpu_candidates() -> list[str]:
     (AMX tiles or AVX512-BF16, read from its flags; elsewhere bf16 is emulated, 22-25 %
     slower than fp32 on an AVX-512F-only Xeon); int8 where torch has the FBGEMM engine."""
     out = ["fp32"]
-    if has_cpu_flag("amx_bf16") or has_cpu_flag("avx512_bf16"):
+    if has_bf16_units():
         out.append("bf16")
     if int8_available():
         out.append("int8")

@@ -17,6 +17,8 @@ from equivdp3.policy.config import PlannerConfig
 from equivdp3.policy.config import preset as planner_preset
 from equivdp3.train.exceptions import TrainConfigError
 
+TRAIN_PRECISIONS = ("fp32", "bf16", "auto")
+
 
 @dataclass
 class TrainConfig:
@@ -46,6 +48,10 @@ class TrainConfig:
     # curves: evaluate each like a finished policy)
     snapshot_steps: tuple[int, ...] = ()
     device: str = "auto"
+    # autocast of the training step's forward pass: fp32 (none), bf16, or auto (bf16 where
+    # the device multiplies bf16 itself: CUDA with bf16, a CPU with AMX or AVX512-BF16).
+    # The run records the resolved one; weights, optimiser and validation stay float32.
+    precision: str = "fp32"
     deterministic: bool = False  # torch.use_deterministic_algorithms during the run
     num_threads: int | None = None  # torch CPU threads during the run (None: unchanged)
     # opt-in: save the planner with spec.Command.deadband(), so a predicted base velocity
@@ -76,6 +82,7 @@ class TrainConfig:
             "max_steps": self.max_steps is None or self.max_steps >= 1,
             "num_threads": self.num_threads is None or self.num_threads >= 1,
             "snapshot_steps": all(k >= 1 for k in self.snapshot_steps),
+            "precision": self.precision in TRAIN_PRECISIONS,
         }
         for name, ok in checks.items():
             if not ok:

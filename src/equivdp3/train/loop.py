@@ -34,6 +34,7 @@ from equivdp3.io import (
     read_jsonl,
 )
 from equivdp3.layout import SNAPSHOTS, snapshot_dir
+from equivdp3.machine import has_bf16_units
 from equivdp3.policy import DP3Planner
 from equivdp3.spec import COMMAND_DIM, TASK_SPECS, Command
 from equivdp3.stamp import stamp
@@ -61,6 +62,15 @@ def resolve_device(name: str) -> torch.device:
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
     return torch.device(name)
+
+
+def resolve_train_precision(precision: str, device: torch.device) -> str:
+    """``auto``: bf16 where ``device`` multiplies bf16 itself, else fp32 (TrainConfig)."""
+    if precision != "auto":
+        return precision
+    if device.type == "cuda":
+        return "bf16" if torch.cuda.is_bf16_supported() else "fp32"
+    return "bf16" if device.type == "cpu" and has_bf16_units() else "fp32"
 
 
 def _epoch_order(n: int, seed: int, epoch: int) -> torch.Tensor:
@@ -157,6 +167,7 @@ class _Run:
     train_data: WindowDataset
     val_data: WindowDataset | None
     val_ids: np.ndarray
+    precision: str  # the resolved TrainConfig.precision
 
 
 @dataclass
@@ -211,7 +222,10 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
                 f"16-18 are a {TASK_SPECS[ds.task].base_command} goal, not velocities"
             )
         policy_cfg = policy_cfg.replace(action_deadband=Command.deadband())
-    train_cfg = TrainConfig.from_dict({**cfg.to_dict(), "policy": policy_cfg.to_dict()})
+    precision = resolve_train_precision(cfg.precision, device)
+    train_cfg = TrainConfig.from_dict(
+        {**cfg.to_dict(), "policy": policy_cfg.to_dict(), "precision": precision}
+    )
 
     torch.manual_seed(cfg.seed)
     model = DP3Planner(policy_cfg, device=device, seed=cfg.seed)
@@ -233,7 +247,11 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
         },
         "policy": policy_cfg.to_dict(),
         "train": train_cfg.to_dict(),
-        "stamp": stamp(device=str(device), threads=cfg.num_threads or torch.get_num_threads()),
+        "stamp": stamp(
+            device=str(device),
+            threads=cfg.num_threads or torch.get_num_threads(),
+            precision=precision,
+        ),
     }
     arrays, ends = ds.load(split.budget)
     train_data = _windows(arrays, ends, policy_cfg)
@@ -259,7 +277,7 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
     atomic_write_json(out / "split.json", split.to_dict())
     model.fit_normalizers(arrays["action"], arrays["state"], arrays["point_cloud"])
     title = f"{ds.task} / {cfg.encoder} / n={split.n_demo} / seed {cfg.seed}"
-    return _Run(cfg, out, ds.task, title, device, model, train_data, val_data, val_ids)
+    return _Run(cfg, out, ds.task, title, device, model, train_data, val_data, val_ids, precision)
 
 
 def _optimisation(run: _Run) -> _Optimisation:
@@ -389,6 +407,7 @@ def _epochs(
 
     cfg, model, out = run.cfg, run.model, run.out
     snapshots = set(cfg.snapshot_steps)
+    autocast = torch.autocast(run.device.type, torch.bfloat16, enabled=run.precision == "bf16")
     train_s = sum(r.get("time_s", 0.0) for r in log)
 
     def save_ema_policy(directory: Path, **extra) -> None:
@@ -423,7 +442,8 @@ def _epochs(
         for b in bar:
             ids = order[b * cfg.batch_size : (b + 1) * cfg.batch_size]
             batch = run.train_data.batch(ids, run.device)
-            loss = model.compute_loss(batch, generator=opt.generator)
+            with autocast:
+                loss = model.compute_loss(batch, generator=opt.generator)
             opt.optimizer.zero_grad(set_to_none=True)
             loss.backward()
             opt.optimizer.step()
