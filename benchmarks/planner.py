@@ -118,7 +118,11 @@ def chunk_stats(planner, obs, n, device, seed=0):
     return timed(plan, n, device)
 
 
-def train_throughput(planner: DP3Planner, batch_size: int, steps: int, device) -> float:
+def train_throughput(
+    planner: DP3Planner, batch_size: int, steps: int, device, precision: str = "fp32"
+) -> float:
+    """Samples/s of whole training steps; ``precision`` "bf16" runs the forward pass under
+    bf16 autocast as ``TrainConfig.precision`` does."""
     c = planner.config
     gen = torch.Generator().manual_seed(0)
     batch = {
@@ -131,8 +135,11 @@ def train_throughput(planner: DP3Planner, batch_size: int, steps: int, device) -
     opt = torch.optim.AdamW(planner.parameters(), lr=1e-4, betas=(0.95, 0.999))
     loss_gen = torch.Generator(device=device).manual_seed(0)
 
+    autocast = torch.autocast(device.type, torch.bfloat16, enabled=precision == "bf16")
+
     def step():
-        loss = planner.compute_loss(batch, generator=loss_gen)
+        with autocast:
+            loss = planner.compute_loss(batch, generator=loss_gen)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()

@@ -1,7 +1,8 @@
 """Planner training throughput: samples/s of a whole training step (the loss, its backward
 pass and the AdamW update) per encoder, with the autograd graph on the max-pool winners
-only (the default, ``winners_backward``) against the graph on every point, interleaved in
-one run so the ratio holds on a shared machine.
+only (the default, ``winners_backward``) against the graph on every point, and the winners
+path under bf16 autocast (``TrainConfig.precision``), interleaved in one run so the ratios
+hold on a shared machine.
 
     .venv/bin/python benchmarks/training.py
     .venv/bin/python benchmarks/training.py --encoders equivdp3 pointnet --repeats 5 \\
@@ -37,10 +38,14 @@ def run(args) -> dict[str, dict[str, float]]:
         if has_winners_path(name):
             plain = make_planner(args.preset, name, device, 1024, "gemm", winners_backward=False)
             paths["plain"] = plain
-        rates: dict[str, list[float]] = {k: [] for k in paths}
+        runs = [(path, planner, "fp32") for path, planner in paths.items()]
+        if args.bf16:
+            runs.append(("winners_bf16", paths["winners"], "bf16"))
+        rates: dict[str, list[float]] = {path: [] for path, _, _ in runs}
         for _ in range(args.repeats):
-            for path, planner in paths.items():
-                rates[path].append(train_throughput(planner, args.batch, args.steps, device))
+            for path, planner, precision in runs:
+                rate = train_throughput(planner, args.batch, args.steps, device, precision)
+                rates[path].append(rate)
         results[name] = {f"{k}_samples_per_s": statistics.median(v) for k, v in rates.items()}
     return results
 
@@ -53,6 +58,12 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=3, help="timed steps per repeat")
     ap.add_argument("--repeats", type=int, default=3, help="interleaved repeats per path")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument(
+        "--bf16",
+        action=argparse.BooleanOptionalAction,
+        default=machine.has_bf16_units(),
+        help="also time bf16 autocast (default: where the CPU has bf16 units)",
+    )
     ap.add_argument("--json", help="write the stamped results here")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
@@ -61,13 +72,19 @@ def main() -> None:
         f"{machine.describe()}; torch {torch.__version__}, {args.threads} thread(s), "
         f"{args.preset} preset, batch {args.batch}, median of {args.repeats} x {args.steps} steps"
     )
-    print("| Encoder | samples/s, graph on winners | samples/s, graph on every point | ratio |")
-    print("|---|---|---|---|")
+    print(
+        "| Encoder | samples/s, graph on winners | on every point | ratio | "
+        "winners, bf16 autocast | ratio to every point |"
+    )
+    print("|---|---|---|---|---|---|")
     for name, r in results.items():
         fast, plain = r["winners_samples_per_s"], r.get("plain_samples_per_s")
-        ratio = f"{fast / plain:.2f}x" if plain else "-"
-        plain_text = f"{plain:.1f}" if plain else "- (no max-pool over points)"
-        print(f"| {name} | {fast:.1f} | {plain_text} | {ratio} |")
+        bf16 = r.get("winners_bf16_samples_per_s")
+        cells = [f"{fast:.1f}", f"{plain:.1f}" if plain else "- (no max-pool over points)"]
+        cells.append(f"{fast / plain:.2f}x" if plain else "-")
+        cells.append(f"{bf16:.1f}" if bf16 else "-")
+        cells.append(f"{bf16 / plain:.2f}x" if bf16 and plain else "-")
+        print(f"| {name} | " + " | ".join(cells) + " |")
     if args.json:
         from equivdp3.io import atomic_write_json
         from equivdp3.stamp import benchmark_record

@@ -166,3 +166,22 @@ def test_snapshots_are_the_ema_policy_at_their_steps(dataset, tmp_path):
     assert not np.allclose(
         early.state_dict()["unet.head.1.bias"].numpy(), last["unet.head.1.bias"].numpy()
     )
+
+
+def test_auto_precision_is_resolved_recorded_and_kept_on_resume(dataset, tmp_path, monkeypatch):
+    """``precision="auto"`` resolves from the CPU's flags (faked both ways) and the run keeps
+    the resolved one: resuming it where auto means something else is refused."""
+    from equivdp3 import machine
+
+    with pytest.raises(TrainConfigError, match="precision"):
+        config(dataset, tmp_path / "bad", precision="fp16")
+    run = tmp_path / "run"
+    monkeypatch.setattr(machine, "has_cpu_flag", lambda flag: flag == "avx512_bf16")
+    train(config(dataset, run, epochs=1, precision="auto"), progress=False, stop_after_steps=1)
+    saved = json.loads((run / "config.json").read_text())
+    assert saved["train"]["precision"] == saved["stamp"]["precision"] == "bf16"
+    monkeypatch.setattr(machine, "has_cpu_flag", lambda flag: False)
+    with pytest.raises(ResumeMismatch, match="precision: run has 'bf16', given 'fp32'"):
+        train(config(dataset, run, epochs=1, precision="auto"), resume=True, progress=False)
+    monkeypatch.setattr(machine, "has_cpu_flag", lambda flag: flag == "amx_bf16")
+    assert train(config(dataset, run, epochs=1, precision="auto"), resume=True) == run
