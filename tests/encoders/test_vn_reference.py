@@ -9,7 +9,7 @@ layers must give the library encoder's latent."""
 import pytest
 import torch
 
-from equivdp3.encoders.equivdp3 import covariance_lift
+from equivdp3.encoders.equivdp3 import SCREEN_TOL, covariance_lift, pool_contenders
 from equivdp3.encoders.invariance import seeded_encoder
 from equivdp3.encoders.pointnet import random_rotations
 from equivdp3.encoders.synthetic import structured_clouds
@@ -146,3 +146,26 @@ def test_the_seed0_trial28_cloud_is_invariant():
         z = enc(cloud.float())
         z_rot = enc((cloud @ world_R.T).float())
     assert float((z_rot - z).norm() / z.norm()) < 1e-5
+
+
+def test_float64_eval_pools_over_itspool_contenders_as_over_every_point():
+    """The float32 screen (equivdp3.pool_contenders) keeps every point that can win a channel in
+    float64: pooled over the contenders, the float64 features equal those pooled over every
+    point, exactly, on clouds with a gate at round-off from its threshold (seed 0, trial 28,
+    rotated), exact ties (duplicated points), a channel that is 0 everywhere and an all-zero cloud; and the
+    contenders are a small share of the points."""
+    g = torch.Generator().manual_seed(0)
+    clouds = structured_clouds(100, 1024, g)
+    rot = random_rotations(100, dtype=torch.float64, generator=g)
+    tied = clouds[:1].clone()
+    tied[:, 512:] = tied[:, :512]
+    zeros = torch.zeros_like(tied)  # the blind control's cloud: no contender at all
+    batch = torch.cat([clouds[20:30], clouds[28:29] @ rot[28].T, tied, zeros]).float().double()
+    enc = seeded_encoder("equivdp3", 0).eval()
+    with torch.no_grad():
+        enc.blocks[-1].linear.weight[5] = 0.0  # channel 5 of the last block: 0 everywhere
+        v = covariance_lift(batch - batch.mean(dim=1, keepdim=True))
+        contenders = pool_contenders(enc.blocks, v, SCREEN_TOL)
+        pooled = vn_max_pool(enc.blocks(contenders))
+        assert torch.equal(pooled, vn_max_pool(enc.blocks(v)))
+    assert contenders.shape[1] < 1024 // 4

@@ -16,6 +16,7 @@ from equivdp3.policy import (
     PolicyConfigError,
     preset,
 )
+from equivdp3.policy import fast
 from equivdp3.policy.fast import (
     GemmConv1d,
     Int8Matmul,
@@ -287,14 +288,17 @@ needs_int8 = pytest.mark.skipif(not int8_available(), reason="torch lacks the FB
 
 @needs_int8
 def test_int8_path_quantises_the_large_convolutions_and_stays_close():
+    # this CPU's rule: 7-bit inputs without VNNI, and then fewer layers in int8
+    share = fast.INT8_MIN_SHARE["7-bit inputs" if fast.int8_reduced_range() else "8-bit inputs"]
     torch.manual_seed(0)
     unet = ConditionalUnet1D(4, 20, (16, 32, 64), 5, 8, 16).eval()
     net = inference_copy(unet, torch.int8)
     quantised = [m for m in net.modules() if isinstance(m, Int8Matmul)]
+    assert all(m.reduce_range == fast.int8_reduced_range() for m in quantised)
     convs = [m for m in unet.modules() if isinstance(m, torch.nn.Conv1d | torch.nn.ConvTranspose1d)]
     largest = max(m.weight.numel() for m in convs)
-    assert len(quantised) == sum(m.weight.numel() >= 0.1 * largest for m in convs) > 0
-    assert weight_bytes(net) < 0.5 * weight_bytes(unet)  # int8 holds most of the weights
+    assert len(quantised) == sum(m.weight.numel() >= share * largest for m in convs) > 0
+    assert weight_bytes(net) < 0.6 * weight_bytes(unet)  # int8 holds most of the weights
     x, c, k = torch.randn(2, 16, 4), torch.randn(2, 20), torch.tensor([3, 50])
     with torch.no_grad():
         ref, out = unet(x, k, c), net(x, k, c)

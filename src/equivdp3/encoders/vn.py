@@ -191,6 +191,17 @@ class VNBlock(nn.Module):
         q = F.linear(v, g.direction.weight.to(v.dtype) @ w).to(v.dtype)
         return _gate(y, q, g.alpha, g.surrogate_temperature, g.eps, inplace=True)
 
+    def screened(self, v: torch.Tensor, tol: float) -> tuple[torch.Tensor, torch.Tensor]:
+        """The gated output without a graph, and which points (dim -3) have a gate within
+        ``tol`` of its threshold, |cos(y, q)| < tol: round-off of that size may flip it."""
+        w = self.linear.weight.to(v.dtype)
+        g = self.gate
+        y = F.linear(v, w)
+        q = F.linear(v, g.direction.weight.to(v.dtype) @ w)
+        dot = vec_dot(y, q)
+        near = (dot * dot < (tol * tol) * sq_norm(y) * sq_norm(q)).any(dim=-1)
+        return y.mul_(_gate_factor(dot, g.alpha).unsqueeze(-2)), near
+
 
 def vn_max_pool(v: torch.Tensor) -> torch.Tensor:
     """Per-channel max-pool by vector norm: (B, N, 3, C) -> (B, 3, C).

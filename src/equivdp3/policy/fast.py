@@ -10,13 +10,16 @@ W (O, C, k) is the matmul y = W' cols(x), W' = W reshaped to (O, C k) and cols(x
 - ``bf16``: every weight in bfloat16 (8 bits of mantissa, ~0.4 % relative error per
   activation); fast where the CPU multiplies bf16 natively (AMX, AVX512-BF16), emulated
   and slower than float32 elsewhere.
-- ``int8``: the convolutions that hold the weights (at least ``INT8_MIN_SHARE`` of the
+- ``int8``: the convolutions that hold the weights (at least ``int8_min_share()`` of the
   largest one's) store int8 weights with one scale per output channel and run through
   torch's quantised dynamic linear (FBGEMM: it quantises each input on the fly and
   accumulates in int32), a kernel every x86-64 CPU with AVX2 has. A quarter of the float32
   bytes. The small layers at the full horizon resolution, the FiLM and step-embedding
   layers stay float32: quantising them too doubled the chunk error for a few % more speed
-  (benchmarks/planner.py).
+  (benchmarks/planner.py). Without VNNI the inputs keep 7 bits (``Int8Matmul``), which
+  doubles their round-off: there only the convolutions of at least 0.3 of the largest go
+  int8 (measured on an AVX2-only EPYC, paper preset: chunk difference 0.021-0.025 at 0.1,
+  0.008 at 0.3, for 1.6x the time).
 
 benchmarks/planner.py reports each path's chunk difference against the float32 eager path.
 """
@@ -33,7 +36,8 @@ from torch.nn import functional as F
 
 from equivdp3.machine import has_cpu_flag
 
-INT8_MIN_SHARE = 0.1  # int8 for the convolutions with >= this share of the largest's weights
+# int8 for the convolutions with >= this share of the largest one's weights (module docstring)
+INT8_MIN_SHARE = {"8-bit inputs": 0.1, "7-bit inputs": 0.3}
 INT8_ENGINES = ("x86", "fbgemm")  # torch's quantised engines with the dynamic int8 linear
 
 
@@ -87,6 +91,15 @@ def int8_available() -> bool:
     return any(e in torch.backends.quantized.supported_engines for e in INT8_ENGINES)
 
 
+def int8_reduced_range() -> bool:
+    """Whether FBGEMM's int8 inputs keep 7 bits on this CPU (see ``Int8Matmul``)."""
+    return not has_cpu_flag("avx512_vnni")
+
+
+def int8_min_share() -> float:
+    return INT8_MIN_SHARE["7-bit inputs" if int8_reduced_range() else "8-bit inputs"]
+
+
 class Int8Matmul(nn.Module):
     """cols (M, K) float32 -> (M, O) float32 through FBGEMM's dynamic int8 linear, with the
     (O, K) weight stored as int8 and one float scale per output channel (symmetric, the
@@ -109,7 +122,7 @@ class Int8Matmul(nn.Module):
             q = torch.quantize_per_channel(w, scale, zero, 0, torch.qint8)
         b = None if bias is None else bias.detach().float().contiguous()
         self.packed = torch.ops.quantized.linear_prepack(q, b)
-        self.reduce_range = not has_cpu_flag("avx512_vnni")
+        self.reduce_range = int8_reduced_range()
         self.weight_bytes = w.numel() + 4 * w.shape[0] + (0 if b is None else 4 * b.numel())
 
     def forward(self, cols: torch.Tensor) -> torch.Tensor:
@@ -178,8 +191,9 @@ def x_dtype(dtype: torch.dtype) -> torch.dtype:
 
 def inference_copy(module: nn.Module, dtype: torch.dtype = torch.bfloat16) -> nn.Module:
     """A frozen deep copy with every Conv1d and ConvTranspose1d run as a GEMM: in ``dtype``
-    throughout, or for ``torch.int8`` the convolutions of at least ``INT8_MIN_SHARE`` of the
+    throughout, or for ``torch.int8`` the convolutions of at least ``int8_min_share()`` of the
     largest one's weights in int8 and everything else float32 (module docstring)."""
+    min_share = int8_min_share()
     net = copy.deepcopy(module).to(x_dtype(dtype)).eval()
     convs = (nn.Conv1d, TrainableGemmConv1d, nn.ConvTranspose1d)
     largest = max((m.weight.numel() for m in net.modules() if type(m) in convs), default=0)
@@ -188,7 +202,7 @@ def inference_copy(module: nn.Module, dtype: torch.dtype = torch.bfloat16) -> nn
             if type(child) not in convs:
                 continue
             layer_dtype = dtype
-            if dtype is torch.int8 and child.weight.numel() < INT8_MIN_SHARE * largest:
+            if dtype is torch.int8 and child.weight.numel() < min_share * largest:
                 layer_dtype = torch.float32
             wrap = GemmConvTranspose1d if type(child) is nn.ConvTranspose1d else GemmConv1d
             setattr(parent, name, wrap(child, layer_dtype))
