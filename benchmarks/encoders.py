@@ -5,7 +5,9 @@
 
 Float32, inference mode, structured clouds, weights from seed 0. Ratios are to PointNet at
 the same batch size, measured in the same run (the machine is shared, so absolute numbers
-drift between runs; the ratios drift less). B = 2 is the planner's T_obs = 2 clouds.
+drift between runs; the ratios drift less). B = 2 is the planner's T_obs = 2 clouds. Two
+more rows time EquivDP3's evaluation in float32 throughout and in float64 on every point,
+beside its default (float64 on the max-pool's contenders).
 A second table times one training step (forward + backward of sum(z^2), train mode) at
 ``--train-batch`` clouds: the planner's batch 16 x T_obs 2 = 32 (``--train-batch 0`` skips it).
 """
@@ -56,6 +58,14 @@ def time_train_step(
     return times
 
 
+# EquivDP3's evaluation arithmetic, beside its default (float64 on the max-pool's contenders):
+# (row label, encoder config, dtype of the weights and the clouds)
+EQUIVDP3_ARITHMETIC = (
+    ("equivdp3 [float32 throughout]", {"eval_precision": "module"}, torch.float32),
+    ("equivdp3 [float64 on every point]", {"eval_precision": "module"}, torch.float64),
+)
+
+
 def p95(xs: list[float]) -> float:
     xs = sorted(xs)
     return xs[min(len(xs) - 1, round(0.95 * (len(xs) - 1)))]
@@ -88,13 +98,19 @@ def main() -> None:
     clouds = clouds.float()
     stats: dict[tuple[str, int], tuple[float, float]] = {}
     params = {}
-    for name in names:
-        encoder = seeded_encoder(name, 0).eval()
-        params[name] = encoder.num_parameters()
+    rows = [(name, name, {}, torch.float32) for name in names]
+    if "equivdp3" in names:
+        rows += [(label, "equivdp3", cfg, dtype) for label, cfg, dtype in EQUIVDP3_ARITHMETIC]
+    # one untimed pass at the largest batch first: until the allocator has grown once, the
+    # first row's small batches page-faulted (PointNet B = 2 measured at 6-8 ms, not 3)
+    time_forward(seeded_encoder(names[0], 0).eval(), clouds[: max(args.batches)], 1)
+    for label, name, cfg, dtype in rows:
+        encoder = seeded_encoder(name, 0, **cfg).to(dtype).eval()
+        params[label] = encoder.num_parameters()
         for b in args.batches:
             reps = args.repeats if b <= 8 else args.repeats_large
-            ts = time_forward(encoder, clouds[:b], reps, clock=clock)
-            stats[name, b] = (statistics.median(ts) * 1e3, p95(ts) * 1e3)
+            ts = time_forward(encoder, clouds[:b].to(dtype), reps, clock=clock)
+            stats[label, b] = (statistics.median(ts) * 1e3, p95(ts) * 1e3)
 
     print(
         f"torch {torch.__version__}, {torch.get_num_threads()} threads, N = {args.points}, "
@@ -107,10 +123,10 @@ def main() -> None:
         rule += "---|---|---|"
     print(head)
     print(rule)
-    for name in names:
-        row = f"| {name} | {params[name]:,} |"
+    for label, *_ in rows:
+        row = f"| {label} | {params[label]:,} |"
         for b in args.batches:
-            med, hi = stats[name, b]
+            med, hi = stats[label, b]
             row += f" {med:.2f} | {hi:.2f} | {med / stats['pointnet', b][0]:.2f}x |"
         print(row)
 

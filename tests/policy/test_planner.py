@@ -14,9 +14,9 @@ from equivdp3.policy import (
     DP3Planner,
     InvalidObservation,
     PolicyConfigError,
+    fast,
     preset,
 )
-from equivdp3.policy import fast
 from equivdp3.policy.fast import (
     GemmConv1d,
     Int8Matmul,

@@ -66,7 +66,7 @@ class EquivDP3Encoder(PointCloudEncoder):
     continuous instead (a linear ramp in cos, a softmax by norm) was measured and is worse:
     the ramp's slope amplifies the round-off at every layer. Training stays float32 (speed;
     the round-off is far below SGD noise). Without a gradient, the float64 blocks run only
-    on the points a float32 pass cannot rule out of the max-pool (``pool_contenders``, ~5 %
+    on the points a float32 pass cannot rule out of the max-pool (``pool_contenders``, 1-6 %
     of them): the same pooled features as float64 on every point, for about half the time.
     ``"module"``: compute in the module's dtype.
 
@@ -127,14 +127,15 @@ class EquivDP3Encoder(PointCloudEncoder):
         self.norm_out = nn.LayerNorm(latent_dim) if layernorm else nn.Identity()
 
     def encode(self, points: torch.Tensor) -> torch.Tensor:
-        x = points
-        if not self.training and self.eval_precision == "float64":
-            x = points.double()
+        promote = not self.training and self.eval_precision == "float64"
+        x = points.double() if promote else points
         centred = x - x.mean(dim=1, keepdim=True)  # translation invariance
         if self.lift == "covariance":
             v = covariance_lift(centred)
         else:
             v = centred.unsqueeze(-1)  # (B, N, 3, 1)
+        if promote and not torch.is_grad_enabled():
+            v = pool_contenders(self.blocks, v, SCREEN_TOL)
         inv = self.std_feature(self._pooled(v)).to(points.dtype)  # (B, 3C), invariant, degree 2
         return self.norm_out(self.proj(self.norm_in(inv)))
 
@@ -142,8 +143,6 @@ class EquivDP3Encoder(PointCloudEncoder):
         """The VN blocks and the per-channel max-pool: (B, N, 3, c_in) -> (B, 3, C)."""
         if self.winners_backward and torch.is_grad_enabled():
             return winners_max_pool(self.blocks, v, score=sq_norm)
-        if v.dtype == torch.float64 and not torch.is_grad_enabled():
-            return vn_max_pool(self.blocks(pool_contenders(self.blocks, v, SCREEN_TOL)))
         return vn_max_pool(self.blocks(v))
 
 
@@ -152,7 +151,7 @@ def pool_contenders(blocks: nn.Sequential, v: torch.Tensor, tol: float) -> torch
     max-pool, in their order, found by one float32 pass over every point: those whose
     float32 norm is within ``tol`` of the channel's maximum, and those with a gate within
     ``tol`` of its threshold. Why: float32 round-off moves norms and cosines by ~1e-6, so a
-    point outside both sets wins in float64 nowhere; the float64 pass then runs on ~1/6 of
+    point outside both sets wins in float64 nowhere; the float64 pass then runs on 1-6 % of
     the points and pools to the same vectors as on all of them (ties go to the first point
     in both). Clouds with fewer contenders are padded with their first one, which cannot
     change a max; a cloud with none (every channel 0, e.g. the blind control's) keeps point 0."""
