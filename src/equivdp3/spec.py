@@ -136,6 +136,8 @@ TASK_SPECS: dict[str, TaskSpec] = {
 TASKS = tuple(TASK_SPECS)
 PAPER_TASKS = tuple(name for name, t in TASK_SPECS.items() if t.paper)
 CONDITIONS = ("id", "ood", "camera")
+# the planner's inference paths (DP3Planner.set_inference), named by the eval config too
+PRECISIONS = ("fp32", "bf16", "int8", "auto")
 # ``equivdp3_chiral`` (beyond the paper): EquivDP3 that tells a scene from its mirror image
 SIGHTED_ENCODERS = ("equivdp3", "equivdp3_chiral", "pointnet", "pointnet_aug", "dgcnn", "pct")
 PAPER_SIGHTED_ENCODERS = tuple(e for e in SIGHTED_ENCODERS if e != "equivdp3_chiral")

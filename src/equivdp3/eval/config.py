@@ -7,8 +7,7 @@ from typing import Any
 
 from equivdp3.eval.exceptions import EvalConfigError
 from equivdp3.eval.probes import PROBES
-from equivdp3.policy.config import PRECISIONS
-from equivdp3.spec import CONDITIONS, TASKS
+from equivdp3.spec import CONDITIONS, PRECISIONS, TASKS
 
 RUNNERS = ("sync", "threaded")
 

@@ -26,7 +26,6 @@ from equivdp3.eval.log import EpisodeLog, LogIdentity, output_lock
 from equivdp3.eval.parallel import run_episodes
 from equivdp3.eval.target import Target, resolve
 from equivdp3.eval.worker import WorkerSpec, video_path
-from equivdp3.policy.config import AUTO_MIN_PARAMS
 from equivdp3.stamp import stamp
 
 
@@ -63,6 +62,7 @@ def planned_precision(cfg: EvalConfig, target: Target) -> str | None:
     if target.kind == "expert":
         return None
     from equivdp3.policy import DP3Planner, PlannerConfig
+    from equivdp3.policy.config import AUTO_MIN_PARAMS
 
     if cfg.precision != "auto":
         return cfg.precision

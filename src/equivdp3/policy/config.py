@@ -14,8 +14,6 @@ from typing import Any
 
 from equivdp3.policy.exceptions import PolicyConfigError
 
-# inference paths (DP3Planner.set_inference); here, free of torch, for the configs that name one
-PRECISIONS = ("fp32", "bf16", "int8", "auto")
 AUTO_MIN_PARAMS = 20_000_000  # below this a U-Net is bound by per-op overhead, not weights
 
 CLOUD_NORMALISATIONS = ("none", "isotropic")

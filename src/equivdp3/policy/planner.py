@@ -32,11 +32,12 @@ from torch.nn import functional as F
 from equivdp3 import encoders
 from equivdp3.io import atomic_write, atomic_write_json
 from equivdp3.machine import cache_dir, cpu_info, has_bf16_units
-from equivdp3.policy.config import AUTO_MIN_PARAMS, PRECISIONS, PlannerConfig
+from equivdp3.policy.config import AUTO_MIN_PARAMS, PlannerConfig
 from equivdp3.policy.exceptions import CheckpointMismatch, InvalidObservation, PolicyConfigError
 from equivdp3.policy.fast import cast_inputs, int8_available, path_copy, time_paths
 from equivdp3.policy.normalizer import IsotropicScale, MinMaxNormalizer
 from equivdp3.policy.unet import ConditionalUnet1D
+from equivdp3.spec import PRECISIONS
 
 FORMAT = "equivdp3.policy/1"
 AUTO_MIN_GAIN = 0.9  # auto leaves fp32 only for a path at most this fraction of its time
