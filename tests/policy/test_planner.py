@@ -255,21 +255,27 @@ def test_gemm_conv_matches_conv1d():
         torch.testing.assert_close(b.grad, a.grad, rtol=1e-9, atol=1e-9, msg=name)
 
 
+def plan_on(planner: DP3Planner, precision: str):
+    """A chunk from fixed noise and history on fp32, then on ``precision``; and the call."""
+    history = [obs(np.random.default_rng(1)), obs(np.random.default_rng(2))]
+
+    def plan():
+        return planner.predict_action_chunk(history, generator=torch.Generator().manual_seed(5))
+
+    ref = plan()
+    assert planner.set_inference(precision) == precision
+    return ref, plan(), plan
+
+
 def test_fast_path_matches_fp32_within_tolerance():
     torch.manual_seed(0)
     planner = tiny()
-    history = [obs(np.random.default_rng(1)), obs(np.random.default_rng(2))]
-    g = torch.Generator
-    ref = planner.predict_action_chunk(history, generator=g().manual_seed(5))
-    assert planner.set_inference("bf16") == "bf16"
-    fast = planner.predict_action_chunk(history, generator=g().manual_seed(5))
+    ref, fast, plan = plan_on(planner, "bf16")
     assert np.abs(fast - ref).max() < 0.05  # normalised actions span [-1, 1]
     net = inference_copy(planner.unet)
     assert all(p.dtype == torch.bfloat16 for p in net.parameters())
     assert planner.set_inference("auto") == "fp32"  # small U-Nets are overhead-bound
-    np.testing.assert_array_equal(
-        planner.predict_action_chunk(history, generator=g().manual_seed(5)), ref
-    )
+    np.testing.assert_array_equal(plan(), ref)
 
 
 def test_config_validation_names_the_field():
@@ -306,12 +312,7 @@ def test_int8_path_quantises_the_large_convolutions_and_stays_close():
     err = (out - ref).abs().max() / ref.abs().max()
     assert 0 < err < 0.03, err  # int8 rounding is there, and small
     # a planner plans on it from the same noise, close to fp32
-    planner = tiny()
-    history = [obs(np.random.default_rng(1)), obs(np.random.default_rng(2))]
-    g = torch.Generator
-    ref_chunk = planner.predict_action_chunk(history, generator=g().manual_seed(5))
-    assert planner.set_inference("int8") == "int8"
-    chunk = planner.predict_action_chunk(history, generator=g().manual_seed(5))
+    ref_chunk, chunk, _ = plan_on(tiny(), "int8")
     assert 0 < np.abs(chunk - ref_chunk).max() < 0.05
 
 
