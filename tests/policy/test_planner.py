@@ -395,3 +395,28 @@ def test_auto_measures_for_real(monkeypatch, tmp_path):
     assert set(entry["seconds"]) == set(planner_module.cpu_candidates())
     assert all(v > 0 for v in entry["seconds"].values())
     assert planner.set_inference("auto") == choice
+
+
+def test_a_pelvis_frame_planner_samples_world_goals_from_its_relative_ones():
+    """The same weights and noise: the pelvis-frame planner's chunk is the world-frame
+    planner's with its goal entries read as relative to the current pelvis."""
+    from equivdp3.policy.frames import goal_to_world
+    from equivdp3.spec import COMMAND_DIM, STATE_DIM
+
+    rng = np.random.default_rng(0)
+    history = []
+    for _ in range(2):
+        state = rng.normal(size=STATE_DIM).astype(np.float32)
+        state[24:28] = [np.cos(0.4), 0.0, 0.0, np.sin(0.4)]  # pelvis facing 0.8 rad
+        history.append({"point_cloud": rng.normal(size=(16, 3)).astype(np.float32), "state": state})
+    chunks = {}
+    for frame in ("world", "pelvis"):
+        cfg = preset("cpu", encoder="proprio", horizon=8, n_action_steps=4, goal_frame=frame)
+        torch.manual_seed(0)
+        planner = DP3Planner(cfg, seed=0)
+        planner.fit_normalizers(torch.randn(50, COMMAND_DIM), torch.randn(50, STATE_DIM))
+        chunks[frame] = torch.as_tensor(planner.predict_action_chunk(history))
+    states = torch.as_tensor(np.stack([h["state"] for h in history]))[None]
+    expected = goal_to_world(chunks["world"][None], states)[0]
+    torch.testing.assert_close(chunks["pelvis"], expected, atol=1e-5, rtol=0)
+    assert not torch.allclose(chunks["pelvis"][:, 16:19], chunks["world"][:, 16:19])

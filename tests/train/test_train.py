@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+import torch
 import zarr
 from safetensors.torch import load_file
 from synthetic import TINY_PLANNER, make_shapes_dataset
@@ -13,8 +14,9 @@ from synthetic import TINY_PLANNER, make_shapes_dataset
 from equivdp3.data import DatasetError, NotEnoughEpisodes
 from equivdp3.io import read_jsonl
 from equivdp3.policy import DP3Planner
-from equivdp3.spec import COMMAND_DIM, Command
+from equivdp3.spec import COMMAND_DIM, STATE_DIM, Command
 from equivdp3.train import ResumeMismatch, RunExists, TrainConfigError, make_config, train
+from equivdp3.train.windows import window_indices
 
 TINY = TINY_PLANNER
 
@@ -149,6 +151,56 @@ def test_the_stand_deadband_is_saved_with_the_planner_on_command_datasets(datase
     with pytest.raises(TrainConfigError, match="stance goal"):
         train(config(goals, tmp_path / "d", stand_deadband=True), progress=False)
     assert not (tmp_path / "d").exists()
+
+
+def test_a_pelvis_frame_goal_is_fitted_on_relative_goals_and_refused_without_one(tmp_path):
+    """The action normaliser of a pelvis-frame planner spans the windows' goals seen from
+    their current pelvis (not the recorded world goals); a world-frame one spans the frames
+    exactly as recorded; a task without a stance goal refuses the option."""
+    commands = make_shapes_dataset(tmp_path / "c.zarr", n_episodes=8, action_dim=COMMAND_DIM)
+    with pytest.raises(TrainConfigError, match="goal_frame"):
+        train(config(commands, tmp_path / "a", policy_overrides={**TINY, "goal_frame": "pelvis"}))
+    assert not (tmp_path / "a").exists()
+    goals = make_shapes_dataset(
+        tmp_path / "g.zarr",
+        n_episodes=8,
+        action_dim=COMMAND_DIM,
+        state_dim=STATE_DIM,
+        task="loco_manip_stance",
+    )
+    root = zarr.open_group(str(goals), mode="r")
+    action, state = np.asarray(root["data/action"]), np.asarray(root["data/state"])
+    ends = np.asarray(root["meta/episode_ends"])
+    spans = {}
+    for frame in ("world", "pelvis"):
+        run = tmp_path / frame
+        overrides = {**TINY, "goal_frame": frame}
+        train(config(goals, run, epochs=1, policy_overrides=overrides), progress=False)
+        planner = DP3Planner.from_pretrained(run / "policy")
+        assert planner.config.goal_frame == frame
+        norm = planner.action_normalizer
+        spans[frame] = 2 / norm.scale[Command.BASE_GOAL]
+        budget = json.loads((run / "split.json").read_text())["budget"]
+        starts = np.concatenate([[0], ends[:-1]])
+        rows = np.concatenate([np.arange(starts[e], ends[e]) for e in budget])
+        c = planner.config
+        index = rows[  # the budget's windows, in the frames of the whole store
+            window_indices(
+                np.cumsum(ends[budget] - starts[budget]),
+                c.horizon,
+                c.n_obs_steps - 1,
+                c.n_action_steps - 1,
+            )
+        ]
+        a = torch.from_numpy(action[index])
+        s = torch.from_numpy(state[index[:, : c.n_obs_steps]])
+        seen = planner.planner_actions(a, s).reshape(-1, COMMAND_DIM)
+        lo, hi = seen.min(0).values, seen.max(0).values
+        torch.testing.assert_close(norm.center, (lo + hi) / 2)
+        if frame == "world":
+            frames = torch.from_numpy(action[rows])
+            assert torch.equal(lo, frames.min(0).values) and torch.equal(hi, frames.max(0).values)
+    assert not torch.allclose(spans["world"], spans["pelvis"])
 
 
 def test_snapshots_are_the_ema_policy_at_their_steps(dataset, tmp_path):

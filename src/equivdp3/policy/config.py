@@ -17,6 +17,7 @@ from equivdp3.policy.exceptions import PolicyConfigError
 AUTO_MIN_PARAMS = 20_000_000  # below this a U-Net is bound by per-op overhead, not weights
 
 CLOUD_NORMALISATIONS = ("none", "isotropic")
+GOAL_FRAMES = ("world", "pelvis")  # frames.py
 
 
 @dataclass
@@ -59,6 +60,9 @@ class PlannerConfig:
     # zero (e.g. the base velocity: stand instead of stepping in place). Measured on Task 1
     # it did not help (docs/learning.md, "Tried and not adopted")
     action_deadband: tuple[float, ...] = ()
+    # the frame a stance task's pelvis goal (command entries 16-18) is predicted in: "world"
+    # (as recorded) or "pelvis" (relative to the current pelvis, frames.py)
+    goal_frame: str = "world"
 
     def __post_init__(self) -> None:
         self.down_dims = tuple(int(d) for d in self.down_dims)
@@ -116,6 +120,10 @@ class PlannerConfig:
             raise PolicyConfigError(
                 f"action_deadband must hold {self.action_dim} thresholds >= 0 (or none), got "
                 f"{self.action_deadband}"
+            )
+        if self.goal_frame not in GOAL_FRAMES:
+            raise PolicyConfigError(
+                f"goal_frame must be one of {GOAL_FRAMES}, got {self.goal_frame!r}"
             )
         if self.cloud_normalisation not in CLOUD_NORMALISATIONS:
             raise PolicyConfigError(

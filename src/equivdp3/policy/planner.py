@@ -35,6 +35,7 @@ from equivdp3.machine import cache_dir, cpu_info, has_bf16_units
 from equivdp3.policy.config import AUTO_MIN_PARAMS, PlannerConfig
 from equivdp3.policy.exceptions import CheckpointMismatch, InvalidObservation, PolicyConfigError
 from equivdp3.policy.fast import cast_inputs, int8_available, path_copy, time_paths
+from equivdp3.policy.frames import goal_to_pelvis, goal_to_world
 from equivdp3.policy.normalizer import IsotropicScale, MinMaxNormalizer
 from equivdp3.policy.unet import ConditionalUnet1D
 from equivdp3.spec import PRECISIONS
@@ -245,13 +246,19 @@ class DP3Planner(nn.Module):
 
     # ---------------------------------------------------------------- model
     def fit_normalizers(self, action: torch.Tensor, state: torch.Tensor, points=None) -> None:
-        """Fit on the training split: action (..., A), state (..., S), points (..., 3)."""
+        """Fit on the training split: action (..., A) in the planner's frame
+        (``planner_actions``), state (..., S), points (..., 3)."""
         self.action_normalizer.fit(torch.as_tensor(action))
         self.state_normalizer.fit(torch.as_tensor(state))
         if self.config.cloud_normalisation == "isotropic":
             if points is None:
                 raise PolicyConfigError("cloud_normalisation='isotropic' needs training clouds")
             self.cloud_scale.fit(torch.as_tensor(points))
+
+    def planner_actions(self, action: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
+        """Windows' actions (B, H, A) in the frame the planner predicts them in, from their
+        observed states (B, T_obs, S): the recorded ones unless ``goal_frame`` says otherwise."""
+        return goal_to_pelvis(action, state) if self.config.goal_frame == "pelvis" else action
 
     def condition(self, points: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
         """points (B, T_obs, N, 3), state (B, T_obs, S) -> o_cond (B, T_obs * (L + 64)).
@@ -291,7 +298,7 @@ class DP3Planner(nn.Module):
         """batch: point_cloud (B, T_obs, N, 3), state (B, T_obs, S), action (B, H, A), raw
         units. Noise and steps are drawn from ``generator`` (on the batch's device)."""
         scheduler, _ = self._schedulers()
-        x0 = self.action_normalizer.normalize(batch["action"])
+        x0 = self.action_normalizer.normalize(self.planner_actions(batch["action"], batch["state"]))
         cond = self.condition(batch["point_cloud"], batch["state"])
         b = x0.shape[0]
         noise = torch.randn(x0.shape, generator=generator, device=x0.device, dtype=x0.dtype)
@@ -349,6 +356,8 @@ class DP3Planner(nn.Module):
         x = self.action_normalizer.unnormalize(self.denoise(cond, noise.to(self.device)))
         if c.action_deadband:
             x = apply_deadband(x, torch.tensor(c.action_deadband, dtype=x.dtype, device=x.device))
+        if c.goal_frame == "pelvis":
+            x = goal_to_world(x, state)
         self.train(was_training)
         if return_window:
             return x

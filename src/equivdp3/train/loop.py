@@ -222,6 +222,13 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
                 f"16-18 are a {TASK_SPECS[ds.task].base_command} goal, not velocities"
             )
         policy_cfg = policy_cfg.replace(action_deadband=Command.deadband())
+    if policy_cfg.goal_frame != "world" and not (
+        ds.task in TASK_SPECS and TASK_SPECS[ds.task].base_command == "stance"
+    ):
+        raise TrainConfigError(
+            f"policy.goal_frame={policy_cfg.goal_frame!r} re-frames a stance task's pelvis "
+            f"goal (command entries 16-18); {ds.task}'s commands hold none"
+        )
     precision = resolve_train_precision(cfg.precision, device)
     train_cfg = TrainConfig.from_dict(
         {**cfg.to_dict(), "policy": policy_cfg.to_dict(), "precision": precision}
@@ -275,7 +282,8 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "config.json", run_config)
     atomic_write_json(out / "split.json", split.to_dict())
-    model.fit_normalizers(arrays["action"], arrays["state"], arrays["point_cloud"])
+    actions = train_data.action_extremes(model.planner_actions)
+    model.fit_normalizers(actions, arrays["state"], arrays["point_cloud"])
     title = f"{ds.task} / {cfg.encoder} / n={split.n_demo} / seed {cfg.seed}"
     return _Run(cfg, out, ds.task, title, device, model, train_data, val_data, val_ids, precision)
 

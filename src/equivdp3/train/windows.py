@@ -10,7 +10,7 @@ A sample is (clouds and states of the first T_obs window steps, actions of all H
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
 import torch
@@ -63,3 +63,18 @@ class WindowDataset:
             "action": self.arrays["action"][rows],
         }
         return {k: torch.from_numpy(v).to(device) for k, v in out.items()}
+
+    def action_extremes(self, transform: Callable, block: int = 4096) -> torch.Tensor:
+        """(2, A): the smallest and largest entries over every window's actions after
+        ``transform(action, state)``, which is all a min-max normaliser is fitted on."""
+        lo = hi = None
+        for start in range(0, len(self), block):
+            rows = self.index[start : start + block]
+            action = transform(
+                torch.from_numpy(self.arrays["action"][rows]),
+                torch.from_numpy(self.arrays["state"][rows[:, : self.n_obs_steps]]),
+            ).reshape(-1, self.arrays["action"].shape[-1])
+            a, b = action.min(dim=0).values, action.max(dim=0).values
+            lo = a if lo is None else torch.minimum(lo, a)
+            hi = b if hi is None else torch.maximum(hi, b)
+        return torch.stack([lo, hi])

@@ -1,0 +1,68 @@
+"""The pelvis-relative stance goal (policy/frames.py): exact inverse, known values, and the
+property it exists for: moving robot and goal together leaves the relative goal unchanged."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+
+from equivdp3.policy.frames import goal_to_pelvis, goal_to_world
+from equivdp3.spec import COMMAND_DIM, STATE_DIM, Command, State
+
+
+def _state(x, y, yaw):
+    """(B, T_obs=2, 28) states whose last step has the pelvis at (x, y) facing yaw."""
+    s = torch.randn(len(x), 2, STATE_DIM, dtype=torch.float64)
+    s[:, -1, State.BASE_POS] = torch.stack([x, y, torch.full_like(x, 0.75)], -1)
+    half = yaw / 2
+    quat = [torch.cos(half), torch.zeros_like(x), torch.zeros_like(x), torch.sin(half)]
+    s[:, -1, State.BASE_QUAT] = torch.stack(quat, -1)
+    return s
+
+
+def _actions(b, goal):
+    a = torch.randn(b, 16, COMMAND_DIM, dtype=torch.float64)
+    a[..., Command.BASE_GOAL] = goal
+    return a
+
+
+def test_goal_seen_from_the_pelvis_known_values_and_exact_inverse():
+    one = torch.ones(1, dtype=torch.float64)
+    state = _state(one, 2 * one, math.pi / 2 * one)  # at (1, 2), facing +y
+    action = _actions(1, torch.tensor([1.0, 3.0, math.pi / 2 + 0.1], dtype=torch.float64))
+    local = goal_to_pelvis(action, state)
+    torch.testing.assert_close(
+        local[0, 0, Command.BASE_GOAL], torch.tensor([1.0, 0.0, 0.1], dtype=torch.float64)
+    )
+    others = [i for i in range(COMMAND_DIM) if i not in range(16, 19)]
+    assert torch.equal(local[..., others], action[..., others])
+    g = torch.Generator().manual_seed(0)
+    x, y, yaw = (torch.rand(64, generator=g, dtype=torch.float64) * 6 - 3 for _ in range(3))
+    state = _state(x, y, yaw)
+    goal = torch.rand(64, 16, 3, generator=g, dtype=torch.float64) * 6 - 3
+    action = _actions(64, goal)
+    back = goal_to_world(goal_to_pelvis(action, state), state)
+    torch.testing.assert_close(back, action, atol=1e-12, rtol=0)
+
+
+def test_moving_robot_and_goal_together_leaves_the_relative_goal_unchanged():
+    g = torch.Generator().manual_seed(1)
+    x, y, yaw = (torch.rand(32, generator=g, dtype=torch.float64) * 2 - 1 for _ in range(3))
+    goal = torch.rand(32, 16, 3, generator=g, dtype=torch.float64) * 2 - 1
+    dx, dy, dyaw = 0.7, -1.3, 2.4  # one planar motion of the whole scene
+    c, s = math.cos(dyaw), math.sin(dyaw)
+
+    def moved(px, py):
+        return c * px - s * py + dx, s * px + c * py + dy
+
+    mx, my = moved(x, y)
+    gx, gy = moved(goal[..., 0], goal[..., 1])
+    moved_goal = torch.stack([gx, gy, goal[..., 2] + dyaw], -1)
+    a = goal_to_pelvis(_actions(32, goal), _state(x, y, yaw))
+    b = goal_to_pelvis(_actions(32, moved_goal), _state(mx, my, yaw + dyaw))
+    torch.testing.assert_close(
+        a[..., Command.BASE_GOAL], b[..., Command.BASE_GOAL], atol=1e-12, rtol=0
+    )
+    assert float(a[..., Command.BASE_GOAL].abs().max()) < 2 * np.sqrt(2) + 1e-9
