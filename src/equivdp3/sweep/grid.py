@@ -21,7 +21,13 @@ from equivdp3.spec import CONDITIONS, ENCODERS, TASKS
 from equivdp3.sweep.exceptions import GridError
 
 RUNNERS = ("sync", "threaded")
-BUILTIN_GRIDS = ("paper", "cpu", "curves", "quickstart", "task1", "wide", "sides", "stance")
+BUILTIN_GRIDS = tuple(  # every grid shipped in sweep/grids/, by file name
+    sorted(
+        f.name[: -len(".yaml")]
+        for f in resources.files("equivdp3.sweep").joinpath("grids").iterdir()
+        if f.name.endswith(".yaml")
+    )
+)
 # options of equivdp3.mimicgen.generate.run_command (what `equivdp3 generate` takes) a
 # recipe may set; the task's dataset path is its --out
 GENERATE_KEYS = {
