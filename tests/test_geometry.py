@@ -47,3 +47,16 @@ def test_planar_poses_and_angles():
     assert geo.wrap_angle(3 * np.pi) == -np.pi and abs(geo.wrap_angle(-0.1) + 0.1) < 1e-15
     r = geo.axis_angle_to_mat([0, 0, 2.0], 0.7)
     np.testing.assert_allclose(r, geo.rot_z(0.7), atol=1e-12)
+
+
+def test_planar_frames_match_the_matrix_maths_and_invert():
+    rng = np.random.default_rng(3)
+    poses = rng.uniform([-2, -2, -np.pi], [2, 2, np.pi], size=(20, 3))
+    frames = rng.uniform([-2, -2, -np.pi], [2, 2, np.pi], size=(20, 3))
+    local = geo.planar_in_frame(poses, frames)
+    for p, f, got in zip(poses, frames, local, strict=True):
+        want = geo.planar(geo.inv_T(geo.planar_T(*f)) @ geo.planar_T(*p))
+        np.testing.assert_allclose(got, want, atol=1e-12)
+    np.testing.assert_allclose(geo.planar_from_frame(local, frames), poses, atol=1e-12)
+    one_frame = geo.planar_in_frame(poses[:, None], frames[0])  # broadcast (20, 1, 3) x (3,)
+    np.testing.assert_allclose(one_frame[:, 0], geo.planar_in_frame(poses, frames[:1]), atol=0)

@@ -112,9 +112,29 @@ def planar_T(x: float, y: float, yaw: float) -> np.ndarray:
     return make_T([x, y, 0.0], rot_z(yaw))
 
 
-def wrap_angle(angle: float) -> float:
-    """``angle`` in [-pi, pi)."""
-    return float((angle + np.pi) % (2 * np.pi) - np.pi)
+def wrap_angle(angle):
+    """``angle`` in [-pi, pi): a float for a scalar, an array for an array."""
+    wrapped = (np.asarray(angle, dtype=np.float64) + np.pi) % (2 * np.pi) - np.pi
+    return float(wrapped) if wrapped.ndim == 0 else wrapped
+
+
+def planar_in_frame(pose: np.ndarray, frame: np.ndarray) -> np.ndarray:
+    """(..., 3) planar poses (x, y, yaw), seen from the planar frames ``frame`` (..., 3),
+    both given in the same parent frame (broadcast): ``planar(inv(F) @ P)`` without matrices."""
+    pose, frame = np.asarray(pose, dtype=np.float64), np.asarray(frame, dtype=np.float64)
+    dx, dy = pose[..., 0] - frame[..., 0], pose[..., 1] - frame[..., 1]
+    c, s = np.cos(frame[..., 2]), np.sin(frame[..., 2])
+    yaw = wrap_angle(pose[..., 2] - frame[..., 2])
+    return np.stack(np.broadcast_arrays(c * dx + s * dy, -s * dx + c * dy, yaw), axis=-1)
+
+
+def planar_from_frame(local: np.ndarray, frame: np.ndarray) -> np.ndarray:
+    """The inverse of ``planar_in_frame``: poses given in ``frame`` back in its parent."""
+    local, frame = np.asarray(local, dtype=np.float64), np.asarray(frame, dtype=np.float64)
+    c, s = np.cos(frame[..., 2]), np.sin(frame[..., 2])
+    x = frame[..., 0] + c * local[..., 0] - s * local[..., 1]
+    y = frame[..., 1] + s * local[..., 0] + c * local[..., 1]
+    return np.stack(np.broadcast_arrays(x, y, wrap_angle(local[..., 2] + frame[..., 2])), axis=-1)
 
 
 def axis_angle_to_mat(axis: np.ndarray, angle: float) -> np.ndarray:
