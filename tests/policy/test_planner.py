@@ -400,7 +400,7 @@ def test_auto_measures_for_real(monkeypatch, tmp_path):
 def test_a_pelvis_frame_planner_samples_world_goals_from_its_relative_ones():
     """The same weights and noise: the pelvis-frame planner's chunk is the world-frame
     planner's with its goal entries read as relative to the current pelvis."""
-    from equivdp3.policy.frames import goal_to_world
+    from equivdp3.policy.goal_frame import goal_to_world
     from equivdp3.spec import COMMAND_DIM, STATE_DIM
 
     rng = np.random.default_rng(0)

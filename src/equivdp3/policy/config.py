@@ -17,7 +17,7 @@ from equivdp3.policy.exceptions import PolicyConfigError
 AUTO_MIN_PARAMS = 20_000_000  # below this a U-Net is bound by per-op overhead, not weights
 
 CLOUD_NORMALISATIONS = ("none", "isotropic")
-GOAL_FRAMES = ("world", "pelvis")  # frames.py
+GOAL_FRAMES = ("world", "pelvis")  # goal_frame.py
 
 
 @dataclass
@@ -61,7 +61,7 @@ class PlannerConfig:
     # it did not help (docs/learning.md, "Tried and not adopted")
     action_deadband: tuple[float, ...] = ()
     # the frame a stance task's pelvis goal (command entries 16-18) is predicted in: "world"
-    # (as recorded) or "pelvis" (relative to the current pelvis, frames.py)
+    # (as recorded) or "pelvis" (relative to the current pelvis, goal_frame.py)
     goal_frame: str = "world"
 
     def __post_init__(self) -> None:

@@ -35,7 +35,7 @@ from equivdp3.machine import cache_dir, cpu_info, has_bf16_units
 from equivdp3.policy.config import AUTO_MIN_PARAMS, PlannerConfig
 from equivdp3.policy.exceptions import CheckpointMismatch, InvalidObservation, PolicyConfigError
 from equivdp3.policy.fast import cast_inputs, int8_available, path_copy, time_paths
-from equivdp3.policy.frames import goal_to_pelvis, goal_to_world
+from equivdp3.policy.goal_frame import goal_to_pelvis, goal_to_world
 from equivdp3.policy.normalizer import IsotropicScale, MinMaxNormalizer
 from equivdp3.policy.unet import ConditionalUnet1D
 from equivdp3.spec import PRECISIONS

@@ -1,4 +1,4 @@
-"""The pelvis-relative stance goal (policy/frames.py): exact inverse, known values, and the
+"""The pelvis-relative stance goal (policy/goal_frame.py): exact inverse, known values, and the
 property it exists for: moving robot and goal together leaves the relative goal unchanged."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import math
 import numpy as np
 import torch
 
-from equivdp3.policy.frames import goal_to_pelvis, goal_to_world
+from equivdp3.policy.goal_frame import goal_to_pelvis, goal_to_world
 from equivdp3.spec import COMMAND_DIM, STATE_DIM, Command, State
 
 
