@@ -36,7 +36,7 @@ def test_goal_seen_from_the_pelvis_known_values_and_exact_inverse():
     torch.testing.assert_close(
         local[0, 0, Command.BASE_GOAL], torch.tensor([1.0, 0.0, 0.1], dtype=torch.float64)
     )
-    others = [i for i in range(COMMAND_DIM) if i not in range(16, 19)]
+    others = [i for i in range(COMMAND_DIM) if i not in range(COMMAND_DIM)[Command.BASE_GOAL]]
     assert torch.equal(local[..., others], action[..., others])
     g = torch.Generator().manual_seed(0)
     x, y, yaw = (torch.rand(64, generator=g, dtype=torch.float64) * 6 - 3 for _ in range(3))

@@ -401,13 +401,13 @@ def test_a_pelvis_frame_planner_samples_world_goals_from_its_relative_ones():
     """The same weights and noise: the pelvis-frame planner's chunk is the world-frame
     planner's with its goal entries read as relative to the current pelvis."""
     from equivdp3.policy.goal_frame import goal_to_world
-    from equivdp3.spec import COMMAND_DIM, STATE_DIM
+    from equivdp3.spec import COMMAND_DIM, STATE_DIM, Command, State
 
     rng = np.random.default_rng(0)
     history = []
     for _ in range(2):
         state = rng.normal(size=STATE_DIM).astype(np.float32)
-        state[24:28] = [np.cos(0.4), 0.0, 0.0, np.sin(0.4)]  # pelvis facing 0.8 rad
+        state[State.BASE_QUAT] = [np.cos(0.4), 0.0, 0.0, np.sin(0.4)]  # pelvis facing 0.8 rad
         history.append({"point_cloud": rng.normal(size=(16, 3)).astype(np.float32), "state": state})
     chunks = {}
     for frame in ("world", "pelvis"):
@@ -419,4 +419,5 @@ def test_a_pelvis_frame_planner_samples_world_goals_from_its_relative_ones():
     states = torch.as_tensor(np.stack([h["state"] for h in history]))[None]
     expected = goal_to_world(chunks["world"][None], states)[0]
     torch.testing.assert_close(chunks["pelvis"], expected, atol=1e-5, rtol=0)
-    assert not torch.allclose(chunks["pelvis"][:, 16:19], chunks["world"][:, 16:19])
+    goal = Command.BASE_GOAL
+    assert not torch.allclose(chunks["pelvis"][:, goal], chunks["world"][:, goal])

@@ -210,21 +210,20 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
     policy_cfg = cfg.policy.replace(
         state_dim=ds.state_dim, action_dim=ds.action_dim, num_points=ds.num_points
     )
+    base_command = TASK_SPECS[ds.task].base_command if ds.task in TASK_SPECS else None
     if cfg.stand_deadband:
         if ds.action_dim != COMMAND_DIM:
             raise TrainConfigError(
                 f"stand_deadband needs the {COMMAND_DIM}-d command; {cfg.dataset} holds "
                 f"{ds.action_dim}-d actions"
             )
-        if ds.task in TASK_SPECS and TASK_SPECS[ds.task].base_command != "velocity":
+        if base_command not in (None, "velocity"):
             raise TrainConfigError(
                 f"stand_deadband zeroes small base velocities; {ds.task}'s command entries "
-                f"16-18 are a {TASK_SPECS[ds.task].base_command} goal, not velocities"
+                f"16-18 are a {base_command} goal, not velocities"
             )
         policy_cfg = policy_cfg.replace(action_deadband=Command.deadband())
-    if policy_cfg.goal_frame != "world" and not (
-        ds.task in TASK_SPECS and TASK_SPECS[ds.task].base_command == "stance"
-    ):
+    if policy_cfg.goal_frame != "world" and base_command != "stance":
         raise TrainConfigError(
             f"policy.goal_frame={policy_cfg.goal_frame!r} re-frames a stance task's pelvis "
             f"goal (command entries 16-18); {ds.task}'s commands hold none"
