@@ -36,6 +36,9 @@ class TaskSpec:
     ``base_command``: what command entries 16-18 are: ``"velocity"`` (vx, vy, wz for the
     locomotion policy, the paper's) or ``"stance"`` (a pelvis goal x, y, yaw in the world,
     walked to by ``robot.stance.StanceTracker`` in the low level; ``Command.BASE_GOAL``).
+    ``world_goal_subtasks``: a stance task's subtasks whose pelvis goal is a fixed place in
+    the world (the bin); a planner with ``goal_frame="subtask"`` predicts the goal as
+    recorded there and relative to the pelvis in the other subtasks (policy/goal_frame.py).
     """
 
     name: str
@@ -49,13 +52,17 @@ class TaskSpec:
     episodes: int
     paper: bool = False  # one of the paper's two tasks (not a variant beyond it)
     base_command: str = "velocity"
+    world_goal_subtasks: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.base_command not in BASE_COMMANDS:
             raise ValueError(f"TaskSpec.base_command must be one of {BASE_COMMANDS}")
+        if self.world_goal_subtasks and self.base_command != "stance":
+            raise ValueError("TaskSpec.world_goal_subtasks needs base_command='stance'")
 
 
 _PICK_PLACE = "equivdp3.sim.tasks.pick_place"
+_CARRY_TO_BIN = ("carry", "place")  # Task 1's subtasks after the lift walk to the fixed bin
 _PICK_PLACE_EXPERT = "equivdp3.experts.pick_place:PickPlaceExpert"
 TASK_SPECS: dict[str, TaskSpec] = {
     t.name: t
@@ -117,6 +124,7 @@ TASK_SPECS: dict[str, TaskSpec] = {
             sources=1,
             episodes=200,
             base_command="stance",
+            world_goal_subtasks=_CARRY_TO_BIN,
         ),
         TaskSpec(
             "loco_manip_wide",
@@ -129,6 +137,20 @@ TASK_SPECS: dict[str, TaskSpec] = {
             sources=1,
             episodes=200,
             base_command="stance",
+            world_goal_subtasks=_CARRY_TO_BIN,
+        ),
+        TaskSpec(
+            "loco_manip_long",
+            "Task 1 long",
+            "Task 1 long (loco-manipulation, stance commands, box along a 1.3 m shelf)",
+            ("sg1", "sg2", "sg3", "sg4"),
+            "equivdp3.sim.tasks.loco_manip:make_loco_manip_long",
+            "equivdp3.experts.loco_manip:LocoManipExpert",
+            family="loco_manip",
+            sources=1,
+            episodes=200,
+            base_command="stance",
+            world_goal_subtasks=_CARRY_TO_BIN,
         ),
     )
 }

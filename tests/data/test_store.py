@@ -63,6 +63,24 @@ def test_append_reopen_and_read(tmp_path):
     assert ds.root["data/point_cloud"].chunks[0] == 4  # chunked by frames
 
 
+def test_step_subtasks_from_generated_spans_and_from_recorded_indices(tmp_path):
+    rng = np.random.default_rng(1)
+    pc, st, ac = episode(rng, 6)
+    spans = [{"name": "carry", "start": 2, "stop": 5}, {"name": "walk", "start": 0, "stop": 2}]
+    with DatasetWriter(tmp_path / "g.zarr", attrs=ATTRS) as w:
+        w.add_episode(pc, st, ac, {"subtasks": spans})  # the last step: after the last span
+        w.add_episode(pc, st, ac, {"seed": 1})
+    ds = validate(tmp_path / "g.zarr")
+    assert list(ds.step_subtasks(0)) == ["walk", "walk", "carry", "carry", "carry", "carry"]
+    with pytest.raises(DatasetError, match="no subtask labels"):
+        ds.step_subtasks(1)
+    attrs = {**ATTRS, "subtasks": ["approach", "carry"]}
+    with DatasetWriter(tmp_path / "r.zarr", attrs=attrs, extra_keys=("subtask",)) as w:
+        w.add_episode(pc, st, ac, {}, extras={"subtask": np.array([-1, 0, 0, 1, 1, 1.0])})
+    labels = ReplayDataset.open(tmp_path / "r.zarr").step_subtasks(0)
+    assert list(labels) == ["", "approach", "approach", "carry", "carry", "carry"]
+
+
 @pytest.mark.fault("dataset", "crash mid-append", "resumed")
 def test_crash_before_commit_keeps_last_complete_episode(tmp_path):
     rng = np.random.default_rng(1)

@@ -1,5 +1,6 @@
-"""The pelvis-relative stance goal (policy/goal_frame.py): exact inverse, known values, and the
-property it exists for: moving robot and goal together leaves the relative goal unchanged."""
+"""The pelvis-relative stance goal (policy/goal_frame.py): exact inverse, known values, the
+property it exists for (moving robot and goal together leaves the relative goal unchanged),
+and the per-step mix of the "subtask" frame."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import math
 import numpy as np
 import torch
 
-from equivdp3.policy.goal_frame import goal_to_pelvis, goal_to_world
+from equivdp3.policy.goal_frame import from_planned, goal_to_pelvis, goal_to_world, to_planned
 from equivdp3.spec import COMMAND_DIM, STATE_DIM, Command, State
 
 
@@ -66,3 +67,19 @@ def test_moving_robot_and_goal_together_leaves_the_relative_goal_unchanged():
         a[..., Command.BASE_GOAL], b[..., Command.BASE_GOAL], atol=1e-12, rtol=0
     )
     assert float(a[..., Command.BASE_GOAL].abs().max()) < 2 * np.sqrt(2) + 1e-9
+
+
+def test_the_subtask_frame_keeps_flagged_goals_in_the_world_and_inverts_exactly():
+    g = torch.Generator().manual_seed(2)
+    x, y, yaw = (torch.rand(8, generator=g, dtype=torch.float64) * 4 - 2 for _ in range(3))
+    state = _state(x, y, yaw)
+    action = _actions(8, torch.rand(8, 16, 3, generator=g, dtype=torch.float64) * 4 - 2)
+    world = torch.rand(8, 16, generator=g) > 0.5
+    planned = to_planned(action, state, world)
+    assert planned.shape == (8, 16, COMMAND_DIM + 1)
+    torch.testing.assert_close(planned[..., -1], world.double())
+    assert torch.equal(planned[..., :-1][world], action[world])
+    relative = goal_to_pelvis(action, state)
+    assert torch.equal(planned[..., :-1][~world], relative[~world])
+    assert not torch.allclose(relative[~world], action[~world])
+    torch.testing.assert_close(from_planned(planned, state), action, atol=1e-12, rtol=0)

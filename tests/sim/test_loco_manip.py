@@ -60,6 +60,26 @@ def test_ood_widens_box_yaw():
     assert min(yaws) > c.box_yaw[1]
 
 
+@pytest.mark.parametrize("end", [0, 1])
+def test_the_long_shelf_keeps_the_box_on_it_and_in_view_at_either_end(end):
+    """``loco_manip_long``: at each end of the box's range the box lies wholly on the shelf
+    and a sizeable share of the start cloud falls on it (the cloud can say where it is)."""
+    from equivdp3.sim.tasks.loco_manip import LocoManipLongConfig
+
+    c = LocoManipLongConfig()
+    y = c.box_y[end]
+    e = sim.make("loco_manip_long", condition="id", box_y=(y, y))
+    obs, _ = e.reset(seed=0)
+    half_shelf, half_box = c.shelf_size_xy[1] / 2, c.box_size[1] / 2
+    assert abs(y - c.shelf_center_xy[1]) + half_box < half_shelf
+    priv = e.privileged()
+    box = (tf.inv_T(priv["world_T_pelvis"]) @ priv["world_T_box_upright"])[:3, 3]
+    pts = obs["point_cloud"]
+    on_box = np.all(np.abs(pts[:, :2] - box[:2]) < [0.12, 0.14], axis=1)
+    assert abs(box[1]) > 0.4 and on_box.sum() > 100
+    e.close()
+
+
 def test_stands_under_hold_then_walks_and_the_cloud_stays_egocentric(env):
     obs, _ = env.reset(seed=0, capture_cloud=True)
     assert obs["point_cloud"].shape == (1024, 3) and obs["state"].shape == (28,)

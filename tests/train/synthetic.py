@@ -70,5 +70,11 @@ def make_shapes_dataset(
         action = action_pattern(kind, length, action_dim) + 0.02 * rng.normal(
             size=(length, action_dim)
         )
-        writer.add_episode(np.stack(clouds), state, action, {"seed": e, "shape": kind})
+        half = length // 2  # MimicGen-style subtask spans: walk to the box, then carry it
+        spans = [
+            {"name": "walk_to_box", "start": 0, "stop": half},
+            {"name": "carry", "start": half, "stop": length},
+        ]
+        meta = {"seed": e, "shape": kind, "subtasks": spans}
+        writer.add_episode(np.stack(clouds), state, action, meta)
     return path

@@ -13,7 +13,7 @@ from synthetic import TINY_PLANNER, make_shapes_dataset
 
 from equivdp3.data import DatasetError, NotEnoughEpisodes
 from equivdp3.io import read_jsonl
-from equivdp3.policy import DP3Planner
+from equivdp3.policy import DP3Planner, PolicyConfigError
 from equivdp3.spec import COMMAND_DIM, STATE_DIM, Command
 from equivdp3.train import ResumeMismatch, RunExists, TrainConfigError, make_config, train
 from equivdp3.train.windows import window_indices
@@ -194,13 +194,39 @@ def test_a_pelvis_frame_goal_is_fitted_on_relative_goals_and_refused_without_one
         ]
         a = torch.from_numpy(action[index])
         s = torch.from_numpy(state[index[:, : c.n_obs_steps]])
-        seen = planner.planner_actions(a, s).reshape(-1, COMMAND_DIM)
+        seen = planner.planner_actions({"action": a, "state": s}).reshape(-1, COMMAND_DIM)
         lo, hi = seen.min(0).values, seen.max(0).values
         torch.testing.assert_close(norm.center, (lo + hi) / 2)
         if frame == "world":
             frames = torch.from_numpy(action[rows])
             assert torch.equal(lo, frames.min(0).values) and torch.equal(hi, frames.max(0).values)
     assert not torch.allclose(spans["world"], spans["pelvis"])
+
+
+def test_a_subtask_frame_planner_learns_the_world_flag_and_samples_commands(tmp_path):
+    """goal_frame="subtask": one more planned entry, the per-step flag from the store's
+    subtask spans (1 in the carry), fitted over exactly {0, 1}; sampling returns the command."""
+    goals = make_shapes_dataset(
+        tmp_path / "g.zarr",
+        n_episodes=8,
+        action_dim=COMMAND_DIM,
+        state_dim=STATE_DIM,
+        task="loco_manip_stance",
+    )
+    overrides = {**TINY, "goal_frame": "subtask"}
+    run = train(config(goals, tmp_path / "run", epochs=1, policy_overrides=overrides))
+    planner = DP3Planner.from_pretrained(run / "policy")
+    assert planner.config.planned_dim == COMMAND_DIM + 1
+    norm = planner.action_normalizer
+    assert norm.center[-1] == pytest.approx(0.5) and 2 / norm.scale[-1] == pytest.approx(1.0)
+    rng = np.random.default_rng(0)
+    obs = {"point_cloud": rng.normal(size=(64, 3)), "state": rng.normal(size=STATE_DIM)}
+    chunk = planner.predict_action_chunk([obs] * planner.n_obs_steps)
+    assert chunk.shape == (planner.n_action_steps, COMMAND_DIM) and np.isfinite(chunk).all()
+    with pytest.raises(PolicyConfigError, match="world_goal"):
+        planner.planner_actions(
+            {"action": torch.zeros(1, 4, COMMAND_DIM), "state": torch.zeros(1, 2, STATE_DIM)}
+        )
 
 
 def test_snapshots_are_the_ema_policy_at_their_steps(dataset, tmp_path):

@@ -280,6 +280,30 @@ class ReplayDataset:
                 )
         return out
 
+    def step_subtasks(self, i: int) -> np.ndarray:
+        """Episode ``i``'s subtask name at every step (a str array): MimicGen's stores list
+        each episode's subtask spans in its ``episode_meta`` (``subtasks``), recorded expert
+        stores index the root attribute ``subtasks`` per step (``data/subtask``)."""
+        start, stop = self.episode_bounds(i)
+        metas = self.episode_meta
+        spans = metas[i].get("subtasks") if i < len(metas) else None
+        if spans:  # a step belongs to the last span begun by then (the settle steps too)
+            spans = sorted(spans, key=lambda span: int(span["start"]))
+            begun = np.searchsorted(
+                [int(sp["start"]) for sp in spans], np.arange(stop - start), "right"
+            )
+            return np.array([sp["name"] for sp in spans], dtype=object)[np.maximum(begun - 1, 0)]
+        vocabulary = list(self.attrs.get("subtasks") or [])
+        if "data/subtask" not in self._arrays or not vocabulary:
+            raise DatasetError(
+                f"episode {i} has no subtask labels: neither episode_meta subtask spans nor "
+                "data/subtask with the root attribute 'subtasks'",
+                array="data/subtask",
+            )
+        index = self.array("subtask", start, stop).astype(np.int64)
+        labelled = np.array([*vocabulary, ""], dtype=object)  # -1: before the first segment
+        return labelled[np.where(index < 0, len(vocabulary), index)]
+
     def load(
         self, episodes: Iterable[int], keys: Sequence[str] = ("point_cloud", "state", "action")
     ) -> tuple[dict[str, np.ndarray], np.ndarray]:

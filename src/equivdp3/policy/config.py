@@ -17,7 +17,7 @@ from equivdp3.policy.exceptions import PolicyConfigError
 AUTO_MIN_PARAMS = 20_000_000  # below this a U-Net is bound by per-op overhead, not weights
 
 CLOUD_NORMALISATIONS = ("none", "isotropic")
-GOAL_FRAMES = ("world", "pelvis")  # goal_frame.py
+GOAL_FRAMES = ("world", "pelvis", "subtask")  # goal_frame.py
 
 
 @dataclass
@@ -61,7 +61,8 @@ class PlannerConfig:
     # it did not help (docs/learning.md, "Tried and not adopted")
     action_deadband: tuple[float, ...] = ()
     # the frame a stance task's pelvis goal (command entries 16-18) is predicted in: "world"
-    # (as recorded) or "pelvis" (relative to the current pelvis, goal_frame.py)
+    # (as recorded), "pelvis" (relative to the current pelvis) or "subtask" (as recorded in
+    # the task's world_goal_subtasks, relative to the pelvis in the others; goal_frame.py)
     goal_frame: str = "world"
 
     def __post_init__(self) -> None:
@@ -130,6 +131,12 @@ class PlannerConfig:
                 f"cloud_normalisation must be one of {CLOUD_NORMALISATIONS}, got "
                 f"{self.cloud_normalisation!r} (per-axis scaling would break SIM(3) structure)"
             )
+
+    @property
+    def planned_dim(self) -> int:
+        """Entries per planned step: the command, and for ``goal_frame="subtask"`` the
+        flag saying which frame its goal is in (goal_frame.py)."""
+        return self.action_dim + (self.goal_frame == "subtask")
 
     @property
     def action_start(self) -> int:

@@ -8,6 +8,14 @@ to stand, seen from where I stand" is what an encoder can read off it; the world
 to add that offset to a world pose it only gets from the state. This is the relative-action
 representation of UMI (Chi et al., 2024), a departure from DP3, whose actions are absolute.
 The maths is ``geometry``'s (float64 numpy); these wrappers carry batched planner tensors.
+
+``goal_frame="subtask"`` mixes the two per step. A pelvis-relative goal brought EquivDP3 to
+Task 1's box in every episode and then dropped most boxes beside the bin, whose place is a
+constant only in the world (docs/learning.md). So in the task's ``world_goal_subtasks`` (the
+carry and the place) the goal stays as recorded, elsewhere it is relative, and the planner
+predicts one more entry per step, the flag saying which (1: world): it is part of the
+denoised window, so the planner decides the phase from what it observes, and ``sample``
+reads the frame of each step from its own flag.
 """
 
 from __future__ import annotations
@@ -42,3 +50,19 @@ def goal_to_pelvis(action: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
 def goal_to_world(action: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
     """The inverse of ``goal_to_pelvis``."""
     return _reframe(action, state, tf.planar_from_frame)
+
+
+def to_planned(action: torch.Tensor, state: torch.Tensor, world: torch.Tensor) -> torch.Tensor:
+    """``goal_frame="subtask"``: action (B, H, A) with world goals and world (B, H), 1 where
+    the step's goal stays in the world -> (B, H, A + 1), the others' goal relative to the
+    current pelvis and the flag appended."""
+    flag = world.to(action.dtype)[..., None]
+    mixed = torch.where(flag > 0.5, action, goal_to_pelvis(action, state))
+    return torch.cat([mixed, flag], dim=-1)
+
+
+def from_planned(planned: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
+    """The inverse of ``to_planned`` for a sampled window (B, H, A + 1) -> (B, H, A) with
+    world goals: a step's goal is read as world where its flag is above one half."""
+    action, flag = planned[..., :-1], planned[..., -1:]
+    return torch.where(flag > 0.5, action, goal_to_world(action, state))

@@ -35,7 +35,7 @@ from equivdp3.machine import cache_dir, cpu_info, has_bf16_units
 from equivdp3.policy.config import AUTO_MIN_PARAMS, PlannerConfig
 from equivdp3.policy.exceptions import CheckpointMismatch, InvalidObservation, PolicyConfigError
 from equivdp3.policy.fast import cast_inputs, int8_available, path_copy, time_paths
-from equivdp3.policy.goal_frame import goal_to_pelvis, goal_to_world
+from equivdp3.policy.goal_frame import from_planned, goal_to_pelvis, goal_to_world, to_planned
 from equivdp3.policy.normalizer import IsotropicScale, MinMaxNormalizer
 from equivdp3.policy.unet import ConditionalUnet1D
 from equivdp3.spec import PRECISIONS
@@ -162,7 +162,7 @@ class DP3Planner(nn.Module):
         self.step_cond_dim = latent + width[-1]
         self.cond_dim = config.n_obs_steps * self.step_cond_dim
         self.unet = ConditionalUnet1D(
-            config.action_dim,
+            config.planned_dim,
             self.cond_dim,
             config.down_dims,
             config.kernel_size,
@@ -170,7 +170,7 @@ class DP3Planner(nn.Module):
             config.step_embed_dim,
             config.conv_impl,
         )
-        self.action_normalizer = MinMaxNormalizer(config.action_dim)
+        self.action_normalizer = MinMaxNormalizer(config.planned_dim)
         self.state_normalizer = MinMaxNormalizer(
             config.state_dim, min_span=config.state_min_span, clip=config.state_clip
         )
@@ -255,10 +255,21 @@ class DP3Planner(nn.Module):
                 raise PolicyConfigError("cloud_normalisation='isotropic' needs training clouds")
             self.cloud_scale.fit(torch.as_tensor(points))
 
-    def planner_actions(self, action: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
-        """Windows' actions (B, H, A) in the frame the planner predicts them in, from their
-        observed states (B, T_obs, S): the recorded ones unless ``goal_frame`` says otherwise."""
-        return goal_to_pelvis(action, state) if self.config.goal_frame == "pelvis" else action
+    def planner_actions(self, batch: Mapping[str, torch.Tensor]) -> torch.Tensor:
+        """A batch's actions (B, H, A) as the planner predicts them, from their observed
+        states (B, T_obs, S): as recorded unless ``goal_frame`` says otherwise ("subtask"
+        also needs the batch's ``world_goal`` flags (B, H) and adds an entry, goal_frame.py)."""
+        frame = self.config.goal_frame
+        if frame == "pelvis":
+            return goal_to_pelvis(batch["action"], batch["state"])
+        if frame == "subtask":
+            if "world_goal" not in batch:
+                raise PolicyConfigError(
+                    "goal_frame='subtask' trains on each step's world_goal flag; the batch "
+                    "has none (the training loop adds it from the store's subtasks)"
+                )
+            return to_planned(batch["action"], batch["state"], batch["world_goal"])
+        return batch["action"]
 
     def condition(self, points: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
         """points (B, T_obs, N, 3), state (B, T_obs, S) -> o_cond (B, T_obs * (L + 64)).
@@ -298,7 +309,7 @@ class DP3Planner(nn.Module):
         """batch: point_cloud (B, T_obs, N, 3), state (B, T_obs, S), action (B, H, A), raw
         units. Noise and steps are drawn from ``generator`` (on the batch's device)."""
         scheduler, _ = self._schedulers()
-        x0 = self.action_normalizer.normalize(self.planner_actions(batch["action"], batch["state"]))
+        x0 = self.action_normalizer.normalize(self.planner_actions(batch))
         cond = self.condition(batch["point_cloud"], batch["state"])
         b = x0.shape[0]
         noise = torch.randn(x0.shape, generator=generator, device=x0.device, dtype=x0.dtype)
@@ -351,13 +362,15 @@ class DP3Planner(nn.Module):
         cond = self.condition(points, state)
         gen = generator if generator is not None else self._generator
         noise = torch.randn(
-            (cond.shape[0], c.horizon, c.action_dim), generator=gen, dtype=torch.float32
+            (cond.shape[0], c.horizon, c.planned_dim), generator=gen, dtype=torch.float32
         )
         x = self.action_normalizer.unnormalize(self.denoise(cond, noise.to(self.device)))
-        if c.action_deadband:
-            x = apply_deadband(x, torch.tensor(c.action_deadband, dtype=x.dtype, device=x.device))
         if c.goal_frame == "pelvis":
             x = goal_to_world(x, state)
+        elif c.goal_frame == "subtask":
+            x = from_planned(x, state)
+        if c.action_deadband:
+            x = apply_deadband(x, torch.tensor(c.action_deadband, dtype=x.dtype, device=x.device))
         self.train(was_training)
         if return_window:
             return x
@@ -379,7 +392,7 @@ class DP3Planner(nn.Module):
     def example_inputs(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """A B = 1 U-Net call's (x, step, cond), for timing the inference paths."""
         c, gen = self.config, torch.Generator().manual_seed(0)
-        x = torch.randn(1, c.horizon, c.action_dim, generator=gen)
+        x = torch.randn(1, c.horizon, c.planned_dim, generator=gen)
         cond = torch.randn(1, self.cond_dim, generator=gen)
         step = torch.tensor(0)
         return x.to(self.device), step.to(self.device), cond.to(self.device)

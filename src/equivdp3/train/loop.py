@@ -193,6 +193,18 @@ def ema_weights(ema, model):
         ema.restore(model.parameters())
 
 
+def _load(ds, episodes, policy_cfg) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """The episodes' arrays, with each step's ``world_goal`` flag for ``goal_frame="subtask"``
+    (1 in the task's ``world_goal_subtasks``)."""
+    arrays, ends = ds.load(episodes)
+    if policy_cfg.goal_frame == "subtask":
+        world = TASK_SPECS[ds.task].world_goal_subtasks
+        arrays["world_goal"] = np.concatenate(
+            [np.isin(ds.step_subtasks(i), world) for i in episodes]
+        ).astype(np.float32)
+    return arrays, ends
+
+
 def _windows(arrays, ends, policy_cfg) -> WindowDataset:
     return WindowDataset(
         arrays, ends, policy_cfg.horizon, policy_cfg.n_obs_steps, policy_cfg.n_action_steps
@@ -228,6 +240,11 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
             f"policy.goal_frame={policy_cfg.goal_frame!r} re-frames a stance task's pelvis "
             f"goal (command entries 16-18); {ds.task}'s commands hold none"
         )
+    if policy_cfg.goal_frame == "subtask" and not TASK_SPECS[ds.task].world_goal_subtasks:
+        raise TrainConfigError(
+            f"policy.goal_frame='subtask' keeps the goal in the world in the task's "
+            f"world_goal_subtasks; {ds.task} names none (spec.TASK_SPECS)"
+        )
     precision = resolve_train_precision(cfg.precision, device)
     train_cfg = TrainConfig.from_dict(
         {**cfg.to_dict(), "policy": policy_cfg.to_dict(), "precision": precision}
@@ -259,7 +276,7 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
             precision=precision,
         ),
     }
-    arrays, ends = ds.load(split.budget)
+    arrays, ends = _load(ds, split.budget, policy_cfg)
     train_data = _windows(arrays, ends, policy_cfg)
     if len(train_data) == 0:
         raise DatasetError(
@@ -271,7 +288,7 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
         )
     val_data, val_ids = None, np.zeros(0, dtype=np.int64)
     if split.val:
-        val_data = _windows(*ds.load(split.val), policy_cfg)
+        val_data = _windows(*_load(ds, split.val, policy_cfg), policy_cfg)
         rng = np.random.default_rng(cfg.seed)
         n_val = min(len(val_data), cfg.max_val_windows)
         val_ids = np.sort(rng.choice(len(val_data), size=n_val, replace=False))

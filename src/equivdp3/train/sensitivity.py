@@ -65,7 +65,7 @@ def chunk_sensitivity(
     m = cond.shape[0]
     parts = cond.reshape(m, c.n_obs_steps, -1)
     spread = parts.std(dim=0, keepdim=True)  # (1, T_obs, L + W)
-    noise = torch.randn((m, c.horizon, c.action_dim), generator=gen).to(planner.device)
+    noise = torch.randn((m, c.horizon, c.planned_dim), generator=gen).to(planner.device)
     steps = slice(c.action_start, c.action_start + c.n_action_steps)
     live = ~planner.action_normalizer.constant  # pinned entries never move
 

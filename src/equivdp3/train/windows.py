@@ -37,7 +37,8 @@ def window_indices(
 
 class WindowDataset:
     """In-memory windows: ``batch(ids)`` gathers point_cloud (B, T_obs, N, 3), state
-    (B, T_obs, S) and action (B, H, A) as float32 tensors."""
+    (B, T_obs, S) and action (B, H, A) as float32 tensors, and the per-step flags of
+    ``world_goal`` (B, H) where the arrays hold them (``PlannerConfig.goal_frame``)."""
 
     def __init__(
         self,
@@ -55,25 +56,25 @@ class WindowDataset:
         return len(self.index)
 
     def batch(self, ids: np.ndarray | torch.Tensor, device: str | torch.device = "cpu"):
-        rows = self.index[np.asarray(ids, dtype=np.int64)]
+        return self._gather(self.index[np.asarray(ids, dtype=np.int64)], device, clouds=True)
+
+    def _gather(self, rows: np.ndarray, device, clouds: bool) -> dict[str, torch.Tensor]:
         obs = rows[:, : self.n_obs_steps]
-        out = {
-            "point_cloud": self.arrays["point_cloud"][obs],
-            "state": self.arrays["state"][obs],
-            "action": self.arrays["action"][rows],
-        }
+        out = {"state": self.arrays["state"][obs], "action": self.arrays["action"][rows]}
+        if clouds:
+            out["point_cloud"] = self.arrays["point_cloud"][obs]
+        if "world_goal" in self.arrays:
+            out["world_goal"] = self.arrays["world_goal"][rows]
         return {k: torch.from_numpy(v).to(device) for k, v in out.items()}
 
     def action_extremes(self, transform: Callable, block: int = 4096) -> torch.Tensor:
-        """(2, A): the smallest and largest entries over every window's actions after
-        ``transform(action, state)``, which is all a min-max normaliser is fitted on."""
+        """(2, A'): the smallest and largest entries over every window's actions after
+        ``transform(batch)`` (a batch without its clouds), which is all a min-max
+        normaliser is fitted on."""
         lo = hi = None
         for start in range(0, len(self), block):
-            rows = self.index[start : start + block]
-            action = transform(
-                torch.from_numpy(self.arrays["action"][rows]),
-                torch.from_numpy(self.arrays["state"][rows[:, : self.n_obs_steps]]),
-            ).reshape(-1, self.arrays["action"].shape[-1])
+            action = transform(self._gather(self.index[start : start + block], "cpu", False))
+            action = action.reshape(-1, action.shape[-1])
             a, b = action.min(dim=0).values, action.max(dim=0).values
             lo = a if lo is None else torch.minimum(lo, a)
             hi = b if hi is None else torch.maximum(hi, b)

@@ -24,7 +24,11 @@ gated on ``sg2``. ``info["subgoals"]`` holds the step each was first reached.
 (``LocoManipStanceEnv``). ``loco_manip_wide`` (beyond the paper) is that variant with the box
 anywhere along the shelf: its centre's y drawn from +-24 cm around the robot's line instead of
 +-2.5 cm (as far as the box stays on the shelf), x from +-4 cm instead of +-2.5 cm. Where to
-stand, and where to put the hands, is then visible only in the cloud.
+stand, and where to put the hands, is then visible only in the cloud. The grasp and an
+averaged stance tolerate about +-13 cm of that (docs/results/task1-wide-b10), so
+``loco_manip_long`` stretches the shelf to 1.30 m and draws the box's y from +-45 cm: at its
+ends the box centre is 0.45 m to the side of the start pose and still wholly in the head
+camera's view (about 200 of the 1024 points).
 
 The bin is 0.30 m deep: the G1's wrists cannot reach below about the pelvis height in front of
 the body, and the locomotion policy has no base-height input (the base-height command is
@@ -106,6 +110,15 @@ class LocoManipWideConfig(LocoManipConfig):
 
     box_x: tuple[float, float] = (0.54, 0.62)
     box_y: tuple[float, float] = (-0.06, 0.42)
+
+
+@dataclass(frozen=True)
+class LocoManipLongConfig(LocoManipWideConfig):
+    """Task 1 on a 1.3 m shelf (module doc): the box centre's y within +-45 cm of the robot's
+    line, as far as the head camera still sees the whole box from the start pose."""
+
+    shelf_size_xy: tuple[float, float] = (0.45, 1.30)
+    box_y: tuple[float, float] = (-0.27, 0.63)
 
 
 class LocoManipEnv(BoxInBinEnv):
@@ -227,6 +240,14 @@ class LocoManipWideEnv(LocoManipStanceEnv):
     CONFIG = LocoManipWideConfig
 
 
+class LocoManipLongEnv(LocoManipStanceEnv):
+    """``equivdp3.sim.make("loco_manip_long", condition=...)``: the stance variant with the
+    box along a 1.3 m shelf (module doc)."""
+
+    task = "loco_manip_long"
+    CONFIG = LocoManipLongConfig
+
+
 def make_loco_manip_stance(condition: str = "id", **options) -> LocoManipStanceEnv:
     """Factory for ``sim.make``: as ``make_loco_manip``, with stance commands."""
     return make_task_env(LocoManipStanceEnv, LocoManipConfig, condition, options)
@@ -235,6 +256,11 @@ def make_loco_manip_stance(condition: str = "id", **options) -> LocoManipStanceE
 def make_loco_manip_wide(condition: str = "id", **options) -> LocoManipWideEnv:
     """Factory for ``sim.make``: as ``make_loco_manip_stance``, with the box along the shelf."""
     return make_task_env(LocoManipWideEnv, LocoManipWideConfig, condition, options)
+
+
+def make_loco_manip_long(condition: str = "id", **options) -> LocoManipLongEnv:
+    """Factory for ``sim.make``: as ``make_loco_manip_wide``, on the longer shelf."""
+    return make_task_env(LocoManipLongEnv, LocoManipLongConfig, condition, options)
 
 
 def make_loco_manip(condition: str = "id", **options) -> LocoManipEnv:
