@@ -296,14 +296,28 @@ def expert_rate_cmd(
     ik: Annotated[
         str, typer.Option(help="IK backend: pink, or direct (same QP, faster).")
     ] = "pink",
+    json_out: Annotated[
+        Path | None,
+        typer.Option("--json", help="Also write the tallies with the run's stamp here (atomic)."),
+    ] = None,
 ) -> None:
     """Run the scripted expert over seeded episodes; print success rate, failure reasons and
     the real-time factor (clouds at the planner rate)."""
+    import shlex
+
     from equivdp3.experts.rate import expert_rate
+    from equivdp3.io import atomic_write_json
+    from equivdp3.stamp import benchmark_record
 
     options = {} if ik == "pink" else {"ik": ik}  # pink is every task's default
     result = expert_rate(task, condition, range(seed, seed + episodes), **options)
     typer.echo("\n".join(result.lines()))
+    if json_out is not None:
+        command = (
+            f"equivdp3 expert-rate --task {task} --condition {condition} --episodes {episodes} "
+            f"--seed {seed} --ik {ik} --json {shlex.quote(str(json_out))}"
+        )
+        atomic_write_json(json_out, benchmark_record(result.to_dict(), command))
 
 
 @app.command("record")

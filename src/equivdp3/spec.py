@@ -64,6 +64,25 @@ class TaskSpec:
 _PICK_PLACE = "equivdp3.sim.tasks.pick_place"
 _CARRY_TO_BIN = ("carry", "place")  # Task 1's subtasks after the lift walk to the fixed bin
 _PICK_PLACE_EXPERT = "equivdp3.experts.pick_place:PickPlaceExpert"
+
+
+def _task1_stance(name: str, label: str, what: str, factory: str) -> TaskSpec:
+    """A Task 1 variant beyond the paper whose command entries 16-18 are a pelvis goal."""
+    return TaskSpec(
+        name,
+        label,
+        f"{label} (loco-manipulation, {what})",
+        ("sg1", "sg2", "sg3", "sg4"),
+        f"equivdp3.sim.tasks.loco_manip:{factory}",
+        "equivdp3.experts.loco_manip:LocoManipExpert",
+        family="loco_manip",
+        sources=1,
+        episodes=200,
+        base_command="stance",
+        world_goal_subtasks=_CARRY_TO_BIN,
+    )
+
+
 TASK_SPECS: dict[str, TaskSpec] = {
     t.name: t
     for t in (
@@ -113,44 +132,20 @@ TASK_SPECS: dict[str, TaskSpec] = {
             sources=6,  # both layouts among them (seeds 0-5: 4 paper, 2 mirrored)
             episodes=360,
         ),
-        TaskSpec(
-            "loco_manip_stance",
-            "Task 1 stance",
-            "Task 1 stance (loco-manipulation, pelvis-goal commands)",
-            ("sg1", "sg2", "sg3", "sg4"),
-            "equivdp3.sim.tasks.loco_manip:make_loco_manip_stance",
-            "equivdp3.experts.loco_manip:LocoManipExpert",
-            family="loco_manip",
-            sources=1,
-            episodes=200,
-            base_command="stance",
-            world_goal_subtasks=_CARRY_TO_BIN,
+        _task1_stance(
+            "loco_manip_stance", "Task 1 stance", "pelvis-goal commands", "make_loco_manip_stance"
         ),
-        TaskSpec(
+        _task1_stance(
             "loco_manip_wide",
             "Task 1 wide",
-            "Task 1 wide (loco-manipulation, stance commands, box anywhere along the shelf)",
-            ("sg1", "sg2", "sg3", "sg4"),
-            "equivdp3.sim.tasks.loco_manip:make_loco_manip_wide",
-            "equivdp3.experts.loco_manip:LocoManipExpert",
-            family="loco_manip",
-            sources=1,
-            episodes=200,
-            base_command="stance",
-            world_goal_subtasks=_CARRY_TO_BIN,
+            "stance commands, box anywhere along the shelf",
+            "make_loco_manip_wide",
         ),
-        TaskSpec(
+        _task1_stance(
             "loco_manip_long",
             "Task 1 long",
-            "Task 1 long (loco-manipulation, stance commands, box along a 1.3 m shelf)",
-            ("sg1", "sg2", "sg3", "sg4"),
-            "equivdp3.sim.tasks.loco_manip:make_loco_manip_long",
-            "equivdp3.experts.loco_manip:LocoManipExpert",
-            family="loco_manip",
-            sources=1,
-            episodes=200,
-            base_command="stance",
-            world_goal_subtasks=_CARRY_TO_BIN,
+            "stance commands, box along a 1.3 m shelf",
+            "make_loco_manip_long",
         ),
     )
 }

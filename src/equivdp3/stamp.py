@@ -100,12 +100,13 @@ def stamp(**run: Any) -> dict[str, Any]:
     }
 
 
-def benchmark_record(results: Any, **run: Any) -> dict[str, Any]:
-    """A benchmark's machine-readable output: the command that ran, its stamp, its numbers
-    (``benchmarks/*.py --json``; the README's speed figures are read from these files)."""
+def benchmark_record(results: Any, command: str | None = None, **run: Any) -> dict[str, Any]:
+    """A benchmark's machine-readable output: the command that ran (by default this
+    script's), its stamp, its numbers (``benchmarks/*.py --json``, ``equivdp3 expert-rate
+    --json``; the README's speed figures and expert rates are read from these files)."""
     script = os.path.relpath(sys.argv[0]) if sys.argv and sys.argv[0] else "?"
     return {
-        "command": shlex.join(["python", script, *sys.argv[1:]]),
+        "command": command or shlex.join(["python", script, *sys.argv[1:]]),
         "stamp": stamp(**run),
         "results": results,
     }

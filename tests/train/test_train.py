@@ -153,6 +153,12 @@ def test_the_stand_deadband_is_saved_with_the_planner_on_command_datasets(datase
     assert not (tmp_path / "d").exists()
 
 
+def _stance_store(path):
+    return make_shapes_dataset(
+        path, n_episodes=8, action_dim=COMMAND_DIM, state_dim=STATE_DIM, task="loco_manip_stance"
+    )
+
+
 def test_a_pelvis_frame_goal_is_fitted_on_relative_goals_and_refused_without_one(tmp_path):
     """The action normaliser of a pelvis-frame planner spans the windows' goals seen from
     their current pelvis (not the recorded world goals); a world-frame one spans the frames
@@ -161,13 +167,7 @@ def test_a_pelvis_frame_goal_is_fitted_on_relative_goals_and_refused_without_one
     with pytest.raises(TrainConfigError, match="goal_frame"):
         train(config(commands, tmp_path / "a", policy_overrides={**TINY, "goal_frame": "pelvis"}))
     assert not (tmp_path / "a").exists()
-    goals = make_shapes_dataset(
-        tmp_path / "g.zarr",
-        n_episodes=8,
-        action_dim=COMMAND_DIM,
-        state_dim=STATE_DIM,
-        task="loco_manip_stance",
-    )
+    goals = _stance_store(tmp_path / "g.zarr")
     root = zarr.open_group(str(goals), mode="r")
     action, state = np.asarray(root["data/action"]), np.asarray(root["data/state"])
     ends = np.asarray(root["meta/episode_ends"])
@@ -206,13 +206,7 @@ def test_a_pelvis_frame_goal_is_fitted_on_relative_goals_and_refused_without_one
 def test_a_subtask_frame_planner_learns_the_world_flag_and_samples_commands(tmp_path):
     """goal_frame="subtask": one more planned entry, the per-step flag from the store's
     subtask spans (1 in the carry), fitted over exactly {0, 1}; sampling returns the command."""
-    goals = make_shapes_dataset(
-        tmp_path / "g.zarr",
-        n_episodes=8,
-        action_dim=COMMAND_DIM,
-        state_dim=STATE_DIM,
-        task="loco_manip_stance",
-    )
+    goals = _stance_store(tmp_path / "g.zarr")
     overrides = {**TINY, "goal_frame": "subtask"}
     run = train(config(goals, tmp_path / "run", epochs=1, policy_overrides=overrides))
     planner = DP3Planner.from_pretrained(run / "policy")

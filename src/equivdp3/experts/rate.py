@@ -6,6 +6,7 @@ Real-time factor = simulated time / wall time, with clouds captured at the plann
 
 from __future__ import annotations
 
+import dataclasses
 from collections import Counter
 from dataclasses import dataclass, field
 
@@ -31,6 +32,15 @@ class ExpertRate:
     @property
     def real_time_factor(self) -> float:
         return self.sim_s / self.wall_s if self.wall_s > 0 else float("nan")
+
+    def to_dict(self) -> dict:
+        """The tallies and the derived rates, for ``expert-rate --json``."""
+        return {
+            **dataclasses.asdict(self),
+            "rate": self.rate,
+            "real_time_factor": self.real_time_factor,
+            "real_time_factor_per_cpu_s": self.sim_s / self.cpu_s if self.cpu_s > 0 else None,
+        }
 
     def lines(self) -> list[str]:
         return [
