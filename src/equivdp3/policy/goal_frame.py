@@ -15,7 +15,9 @@ constant only in the world (docs/learning.md). So in the task's ``world_goal_sub
 carry and the place) the goal stays as recorded, elsewhere it is relative, and the planner
 predicts one more entry per step, the flag saying which (1: world): it is part of the
 denoised window, so the planner decides the phase from what it observes, and ``sample``
-reads the frame of each step from its own flag.
+reads the frame of each step from its own flag. Measured, it is not the default: near the
+box the relative goal falls inside the stance tracker's stop tolerance and the robot stalls
+(docs/results/task1-long-subtask).
 """
 
 from __future__ import annotations
