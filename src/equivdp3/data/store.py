@@ -285,8 +285,9 @@ class ReplayDataset:
         each episode's subtask spans in its ``episode_meta`` (``subtasks``), recorded expert
         stores index the root attribute ``subtasks`` per step (``data/subtask``)."""
         start, stop = self.episode_bounds(i)
-        metas = self.episode_meta
-        spans = metas[i].get("subtasks") if i < len(metas) else None
+        metas = self.attrs.get("episode_meta", [])  # one entry, not the stripped copy of all
+        meta = metas[i] if i < len(metas) else {}
+        spans = meta.get("subtasks") if isinstance(meta, Mapping) else None
         if spans:  # a step belongs to the last span begun by then (the settle steps too)
             spans = sorted(spans, key=lambda span: int(span["start"]))
             begun = np.searchsorted(

@@ -73,7 +73,7 @@ class WindowDataset:
         normaliser is fitted on."""
         lo = hi = None
         for start in range(0, len(self), block):
-            action = transform(self._gather(self.index[start : start + block], "cpu", False))
+            action = transform(self._gather(self.index[start : start + block], "cpu", clouds=False))
             action = action.reshape(-1, action.shape[-1])
             a, b = action.min(dim=0).values, action.max(dim=0).values
             lo = a if lo is None else torch.minimum(lo, a)
