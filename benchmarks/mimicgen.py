@@ -24,9 +24,10 @@ def main() -> None:
     from equivdp3.mimicgen.generate import generate
     from equivdp3.mimicgen.recipes import get_recipe
     from equivdp3.mimicgen.sources import make_sources
+    from equivdp3.spec import TASKS
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--task", default="pick_place", choices=("pick_place", "loco_manip"))
+    parser.add_argument("--task", default="pick_place", choices=TASKS)
     parser.add_argument("--n", type=int, default=20)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
