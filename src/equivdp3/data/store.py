@@ -245,6 +245,13 @@ class ReplayDataset:
             for m in list(self.attrs.get("episode_meta", []))[: self.n_episodes]
         ]
 
+    def _raw_meta(self, i: int) -> Mapping:
+        """Episode ``i``'s entry as the writer stored it (CRC included), or {}; one entry,
+        not ``episode_meta``'s stripped copy of all of them."""
+        metas = self.attrs.get("episode_meta", [])
+        meta = metas[i] if i < len(metas) else {}
+        return meta if isinstance(meta, Mapping) else {}
+
     def episode_bounds(self, i: int) -> tuple[int, int]:
         if not 0 <= i < self.n_episodes:
             raise IndexError(f"episode {i} out of range: the store has {self.n_episodes}")
@@ -267,9 +274,7 @@ class ReplayDataset:
         start, stop = self.episode_bounds(i)
         keys = keys or ("point_cloud", "state", "action", *self.extra_keys)
         out = {k: self.array(k, start, stop) for k in keys}
-        metas = self.attrs.get("episode_meta", [])
-        meta = metas[i] if i < len(metas) else {}
-        recorded = meta.get(CRC, {}) if isinstance(meta, Mapping) else {}
+        recorded = self._raw_meta(i).get(CRC, {})
         for k, values in out.items():
             key = k if k.startswith("data/") else f"data/{k}"
             if key in recorded and _crc(values) != recorded[key]:
@@ -285,9 +290,7 @@ class ReplayDataset:
         each episode's subtask spans in its ``episode_meta`` (``subtasks``), recorded expert
         stores index the root attribute ``subtasks`` per step (``data/subtask``)."""
         start, stop = self.episode_bounds(i)
-        metas = self.attrs.get("episode_meta", [])  # one entry, not the stripped copy of all
-        meta = metas[i] if i < len(metas) else {}
-        spans = meta.get("subtasks") if isinstance(meta, Mapping) else None
+        spans = self._raw_meta(i).get("subtasks")
         if spans:  # a step belongs to the last span begun by then (the settle steps too)
             spans = sorted(spans, key=lambda span: int(span["start"]))
             begun = np.searchsorted(
