@@ -155,9 +155,11 @@ PAPER_TASKS = tuple(name for name, t in TASK_SPECS.items() if t.paper)
 CONDITIONS = ("id", "ood", "camera")
 # the planner's inference paths (DP3Planner.set_inference), named by the eval config too
 PRECISIONS = ("fp32", "bf16", "int8", "auto")
-# ``equivdp3_chiral`` (beyond the paper): EquivDP3 that tells a scene from its mirror image
-SIGHTED_ENCODERS = ("equivdp3", "equivdp3_chiral", "pointnet", "pointnet_aug", "dgcnn", "pct")
-PAPER_SIGHTED_ENCODERS = tuple(e for e in SIGHTED_ENCODERS if e != "equivdp3_chiral")
+# beyond the paper: ``equivdp3_chiral``, EquivDP3 that tells a scene from its mirror image;
+# ``equivdp3_centroid``, EquivDP3 given the cloud's centroid beside its invariant latent
+BEYOND_PAPER_ENCODERS = ("equivdp3_chiral", "equivdp3_centroid")
+SIGHTED_ENCODERS = ("equivdp3", *BEYOND_PAPER_ENCODERS, "pointnet", "pointnet_aug", "dgcnn", "pct")
+PAPER_SIGHTED_ENCODERS = tuple(e for e in SIGHTED_ENCODERS if e not in BEYOND_PAPER_ENCODERS)
 # controls whose latent does not depend on the cloud: ``blind`` is the paper's (EquivDP3's
 # architecture fed a zeroed cloud), ``proprio`` has no cloud latent at all (width 0)
 CLOUDLESS_ENCODERS = ("blind", "proprio")

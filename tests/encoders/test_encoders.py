@@ -213,7 +213,27 @@ def test_equivdp3_sees_a_mirrored_scene_as_the_same_unless_chiral(clouds):
     assert gap.min() > 1e-2, gap  # invariance errors are below 1e-5
 
 
-@pytest.mark.parametrize("name", ["equivdp3", "equivdp3_chiral", "pointnet", "pointnet_aug"])
+def test_equivdp3_centroid_sees_where_the_scene_lies_and_nothing_else_new(clouds):
+    """The centroid variant keeps the invariant descriptor of the scene's shape (a rotation
+    about the centroid leaves its latent alone) and adds where the scene lies: a translation,
+    which the plain encoder cannot see, moves its latent."""
+    plain = seeded_encoder("equivdp3", 0).eval()
+    located = seeded_encoder("equivdp3_centroid", 0).eval()
+    rot = random_rotations(len(clouds), generator=torch.Generator().manual_seed(1))
+    mean = clouds.mean(dim=1, keepdim=True)
+    turned = (clouds - mean) @ rot.transpose(1, 2) + mean
+    shifted = clouds + torch.tensor([0.3, -0.2, 0.0])
+    with torch.no_grad():
+        z = located(clouds)
+        torch.testing.assert_close(located(turned), z, atol=1e-4, rtol=0)
+        torch.testing.assert_close(plain(shifted), plain(clouds), atol=1e-5, rtol=0)
+        gap = (located(shifted) - z).norm(dim=1) / z.norm(dim=1)
+    assert gap.min() > 1e-2, gap
+
+
+@pytest.mark.parametrize(
+    "name", ["equivdp3", "equivdp3_chiral", "equivdp3_centroid", "pointnet", "pointnet_aug"]
+)
 def test_winners_backward_gives_the_plain_values_and_gradients(name, clouds):
     """The graph on each channel's winning point only (training's fast path) against the
     graph on every point: same latents, same weight gradients; and the fast path does run

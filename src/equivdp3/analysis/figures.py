@@ -33,6 +33,7 @@ from equivdp3.analysis.stats import wilson_interval
 COLORS: dict[str, str] = {
     "equivdp3": "#1b9e9e",  # teal, as in the paper
     "equivdp3_chiral": "#0b5e5e",  # a darker teal
+    "equivdp3_centroid": "#5fd3d3",  # a lighter teal
     "pointnet": "#d95f02",
     "pointnet_aug": "#7570b3",
     "dgcnn": "#e7298a",

@@ -30,6 +30,7 @@ def is_sighted(encoder: str) -> bool:
 ENCODER_LABELS: dict[str, str] = {
     "equivdp3": "EquivDP3 (ours)",
     "equivdp3_chiral": "EquivDP3, chiral",
+    "equivdp3_centroid": "EquivDP3 + centroid",
     "pointnet": "PointNet",
     "pointnet_aug": "PointNet+Aug",
     "dgcnn": "DGCNN",

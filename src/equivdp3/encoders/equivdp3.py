@@ -74,7 +74,13 @@ class EquivDP3Encoder(PointCloudEncoder):
     every point without a graph to find each channel's max-norm point, then with the graph
     on those C = 128 points only (``base.winners_max_pool``): the same features and
     gradients for an eighth of the recorded work at N = 1024. ``False``: the graph covers
-    all N points."""
+    all N points.
+
+    ``centroid=True`` (a departure from Algorithm 1) feeds the cloud's mean, in the cloud's
+    own frame, to the projection beside the invariant descriptor. Why: centring removes the
+    one quantity that says where the scene lies relative to the sensor (for a pelvis-frame
+    cloud, the robot's offset from what it sees); with it the latent keeps permutation
+    invariance only."""
 
     latent_dim = 128
     invariances = ("permutation", "rotation", "translation", "scale")
@@ -93,6 +99,7 @@ class EquivDP3Encoder(PointCloudEncoder):
         eval_precision: str = "float64",
         chiral: bool = False,
         winners_backward: bool = True,
+        centroid: bool = False,
     ):
         super().__init__()
         if lift not in LIFTS:
@@ -108,7 +115,10 @@ class EquivDP3Encoder(PointCloudEncoder):
             )
         self.eval_precision = eval_precision
         self.winners_backward = winners_backward
-        if not layernorm:
+        self.centroid = centroid
+        if centroid:
+            self.invariances = ("permutation",)
+        elif not layernorm:
             self.invariances = ("permutation", "rotation", "translation")
         gate_cfg = {
             "alpha": alpha,
@@ -123,13 +133,14 @@ class EquivDP3Encoder(PointCloudEncoder):
         self.std_feature = VNStdFeature(c_in, frame_widths, chiral=chiral, **gate_cfg)
         d_inv = self.std_feature.out_features
         self.norm_in = nn.LayerNorm(d_inv, eps=ln_eps) if layernorm else nn.Identity()
-        self.proj = nn.Linear(d_inv, latent_dim)
+        self.proj = nn.Linear(d_inv + (3 if centroid else 0), latent_dim)
         self.norm_out = nn.LayerNorm(latent_dim) if layernorm else nn.Identity()
 
     def encode(self, points: torch.Tensor) -> torch.Tensor:
         promote = not self.training and self.eval_precision == "float64"
         x = points.double() if promote else points
-        centred = x - x.mean(dim=1, keepdim=True)  # translation invariance
+        mean = x.mean(dim=1, keepdim=True)
+        centred = x - mean  # translation invariance
         if self.lift == "covariance":
             v = covariance_lift(centred)
         else:
@@ -137,7 +148,10 @@ class EquivDP3Encoder(PointCloudEncoder):
         if promote and not torch.is_grad_enabled():
             v = pool_contenders(self.blocks, v, SCREEN_TOL)
         inv = self.std_feature(self._pooled(v)).to(points.dtype)  # (B, 3C), invariant, degree 2
-        return self.norm_out(self.proj(self.norm_in(inv)))
+        features = self.norm_in(inv)
+        if self.centroid:
+            features = torch.cat([features, mean[:, 0].to(points.dtype)], dim=-1)
+        return self.norm_out(self.proj(features))
 
     def _pooled(self, v: torch.Tensor) -> torch.Tensor:
         """The VN blocks and the per-channel max-pool: (B, N, 3, c_in) -> (B, 3, C)."""
@@ -177,3 +191,12 @@ class ChiralEquivDP3Encoder(EquivDP3Encoder):
 
     def __init__(self, **cfg):
         super().__init__(**{"chiral": True, **cfg})
+
+
+@register("equivdp3_centroid")
+class CentroidEquivDP3Encoder(EquivDP3Encoder):
+    """EquivDP3 told where its cloud's centroid lies (``centroid=True``), beyond the paper:
+    the invariant descriptor of the scene's shape plus the offset the centring removes."""
+
+    def __init__(self, **cfg):
+        super().__init__(**{"centroid": True, **cfg})

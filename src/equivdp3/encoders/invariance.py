@@ -44,6 +44,7 @@ ALL_ROWS: tuple[tuple[str, str, dict], ...] = (
 PAPER_PARAMETERS = {
     **PAPER_ENCODER_PARAMETERS,
     "equivdp3_chiral": PAPER_ENCODER_PARAMETERS["equivdp3"],  # one frame vector fewer to learn
+    "equivdp3_centroid": PAPER_ENCODER_PARAMETERS["equivdp3"],  # 3 x 128 more weights
     "blind": PAPER_ENCODER_PARAMETERS["equivdp3"],  # the paper's blind keeps EquivDP3's encoder
     "proprio": 0,
 }
