@@ -88,11 +88,26 @@ def check_invariance_cmd(
             "them in RUNS' report, beside the paper's Table I)."
         ),
     ] = None,
+    all_encoders: Annotated[
+        bool,
+        typer.Option(
+            help="Add DGCNN, PCT and the beyond-the-paper EquivDP3 variants (several times the cost)."
+        ),
+    ] = False,
 ) -> None:
     """Reproduce the paper's invariance table: mean ||f(gP) - f(P)|| / ||f(P)||."""
-    from equivdp3.encoders.invariance import format_results, run_invariance_check, save_results
+    from equivdp3.encoders.invariance import (
+        ALL_ROWS,
+        DEFAULT_ROWS,
+        format_results,
+        run_invariance_check,
+        save_results,
+    )
 
-    results = run_invariance_check(trials=trials, num_points=points, seed=seed, device=device)
+    rows = ALL_ROWS if all_encoders else DEFAULT_ROWS
+    results = run_invariance_check(
+        trials=trials, num_points=points, seed=seed, device=device, rows=rows
+    )
     if out is not None:
         save_results(results, out)
     typer.echo(format_results(results, format.value))

@@ -101,3 +101,19 @@ def test_cli_commands():
     assert out.exit_code == 0, out.output
     labels = [r["label"] for r in json.loads(out.output)]
     assert labels[0] == "EquivDP3 (ours)" and "Ours, no LayerNorm" in labels
+    assert "DGCNN" not in labels
+    out = runner.invoke(
+        app,
+        [
+            "check-invariance",
+            "--trials",
+            "1",
+            "--points",
+            "24",
+            "--format",
+            "json",
+            "--all-encoders",
+        ],
+    )
+    assert out.exit_code == 0, out.output
+    assert {"DGCNN", "PCT", "EquivDP3, chiral"} <= {r["label"] for r in json.loads(out.output)}

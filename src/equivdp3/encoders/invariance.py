@@ -26,7 +26,8 @@ GROUPS = ("rotation", "translation", "scale")
 
 # (row label as in the paper, registry name, config). The default rows are the paper's three
 # plus PointNet+Aug (in eval mode the PointNet network itself: augmentation gives no invariance
-# by construction); DGCNN and PCT cost ~20x more per cloud on a CPU, so they are in ALL_ROWS.
+# by construction); DGCNN and PCT cost several times more per cloud on a CPU (README,
+# Benchmarks, "Encoders"), so they are in ALL_ROWS (`check-invariance --all-encoders`) only.
 DEFAULT_ROWS: tuple[tuple[str, str, dict], ...] = (
     ("EquivDP3 (ours)", "equivdp3", {}),
     ("PointNet", "pointnet", {}),
@@ -38,6 +39,7 @@ ALL_ROWS: tuple[tuple[str, str, dict], ...] = (
     ("DGCNN", "dgcnn", {}),
     ("PCT", "pct", {}),
     ("EquivDP3, chiral", "equivdp3_chiral", {}),
+    ("EquivDP3 + centroid", "equivdp3_centroid", {}),
     DEFAULT_ROWS[3],
 )
 
