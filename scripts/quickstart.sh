@@ -6,6 +6,7 @@
 # Idempotent and resumable: finished stages are skipped, interrupted ones resume.
 # Usage: scripts/quickstart.sh [OUT]   (default: ./quickstart)
 set -euo pipefail
+started=$(date +%s)
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="$(mkdir -p "${1:-$root/quickstart}" && cd "${1:-$root/quickstart}" && pwd)"
 bash "$root/scripts/setup.sh" sim
@@ -17,3 +18,9 @@ echo "[quickstart] invariance check (the paper's Table I)"
 echo "[quickstart] pipeline: generate -> train -> eval (grid 'quickstart', output in $out)"
 "$eq" sweep --grid quickstart --launcher local --jobs 2 --out "$out" --data-root "$out"
 "$eq" report --runs "$out" --out "$out/report"
+# the wall clock of this call, set-up included (a resumed call counts only its own time)
+printf '{"wall_s": %d, "finished": "%s", "cpu": "%s", "cores": %d}\n' \
+    "$(($(date +%s) - started))" "$(date -u +%Y-%m-%dT%H:%M:%SZ)" \
+    "$(grep -m1 'model name' /proc/cpuinfo 2>/dev/null | cut -d: -f2 | sed 's/^ *//')" "$(nproc)" \
+    > "$out/quickstart_time.json"
+echo "[quickstart] done in $(($(date +%s) - started)) s (quickstart_time.json)"

@@ -1,0 +1,68 @@
+"""Where along the shelf the box lay in each evaluated episode, and how the episode ended.
+
+    .venv/bin/python docs/results/box_positions.py RUNS [--store STORE] > box_positions.txt
+
+For the Task 1 variants whose box moves along the shelf (the results folders that read
+their episodes' box positions from this script's output). Each ID episode's box is read
+back from its logged scene seed (``env.reset(seed)`` draws the same scene); with ``--store``
+(the MimicGen store the runs trained on, rebuilt by the folder's ``equivdp3 generate``
+command) the training demos' boxes of each run are listed too.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from equivdp3 import sim
+
+FAR = 0.25  # metres: "beyond" in the README's reading
+
+
+def box_y(env, seed: int) -> float:
+    env.reset(seed=seed, capture_cloud=False)
+    return round(float(env.episode_meta["box_start"][1]), 3)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", type=Path)
+    ap.add_argument("--store", type=Path, default=None)
+    args = ap.parse_args()
+    envs: dict[str, object] = {}
+    demo_meta = None
+    if args.store is not None:
+        from equivdp3.data import ReplayDataset
+
+        demo_meta = ReplayDataset.open(args.store).episode_meta
+    for log in sorted(args.runs.glob("*/*/n*/seed*/eval/id/episodes.jsonl")):
+        run = log.parents[2]
+        rows = [json.loads(line) for line in log.open()]
+        task = rows[0]["task"]
+        if task not in envs:
+            envs[task] = sim.make(task, condition="id")
+        env = envs[task]
+        ys = [(box_y(env, r["seed"]), r["end_stage"]) for r in rows]
+        lifted = sorted(
+            y for (y, _), r in zip(ys, rows, strict=True) if r["subgoals"]["sg2"] is not None
+        )
+        placed = sorted(y for y, stage in ys if stage == "placed")
+        far = [stage for y, stage in ys if y > FAR]
+        print(f"## {run.relative_to(args.runs)}")
+        print(
+            f"box y over all {len(ys)} episodes: {min(y for y, _ in ys)} to {max(y for y, _ in ys)}"
+        )
+        print(f"every episode's box y: {sorted(y for y, _ in ys)}")
+        print(f"placed ({len(placed)}): {placed}")
+        print(f"lifted (SG2, {len(lifted)}): {lifted}")
+        print(f"episodes with y > {FAR}: {len(far)}, placed {far.count('placed')}")
+        if demo_meta is not None:
+            split = json.loads((run / "split.json").read_text())
+            seeds = [int(demo_meta[i]["seed"]) for i in split["budget"]]
+            print(f"training demos' box y: {sorted(box_y(env, s) for s in seeds)}")
+        print()
+
+
+if __name__ == "__main__":
+    main()
