@@ -33,7 +33,6 @@ VELOCITIES = [
 # (name, index into the torso roll/pitch/yaw command, offset in rad)
 WAIST = [("roll 0.2", 0, 0.2), ("pitch 0.3", 1, 0.3), ("yaw 0.5", 2, 0.5)]
 WAIST_JOINTS = ("waist_roll_joint", "waist_pitch_joint", "waist_yaw_joint")
-DT = 0.02
 
 
 def _fresh_env(policy: str):
@@ -44,6 +43,15 @@ def _fresh_env(policy: str):
     return env
 
 
+def _hold(env, cmd, seconds: float) -> bool:
+    """Step ``cmd`` for ``seconds``; whether the robot fell."""
+    for _ in range(int(round(seconds / env.control_dt))):
+        _, _, terminated, truncated, info = env.step(cmd, capture_cloud=False)
+        if terminated or truncated:
+            return info.get("failure_reason") == "fell"
+    return False
+
+
 def velocity_row(policy: str, name: str, vx: float, vy: float, wz: float, seconds: float):
     from equivdp3 import geometry as tf
     from equivdp3.spec import Command
@@ -52,12 +60,7 @@ def velocity_row(policy: str, name: str, vx: float, vy: float, wz: float, second
     cmd = env.hold_command()
     cmd[Command.BASE_VEL] = (vx, vy, wz)
     start = tf.planar(env.privileged()["world_T_pelvis"])
-    fell = False
-    for _ in range(int(round(seconds / DT))):
-        _, _, terminated, truncated, info = env.step(cmd, capture_cloud=False)
-        if terminated or truncated:
-            fell = info.get("failure_reason") == "fell"
-            break
+    fell = _hold(env, cmd, seconds)
     moved = tf.planar_in_frame(tf.planar(env.privileged()["world_T_pelvis"]), start)
     rate = moved / seconds
     return {
@@ -78,12 +81,7 @@ def waist_row(policy: str, name: str, axis: int, offset: float):
     q0 = float(env.data.qpos[adr])
     cmd = env.hold_command()
     cmd[Command.TORSO_RPY.start + axis] += offset
-    fell = False
-    for _ in range(int(round(2.0 / DT))):
-        _, _, terminated, truncated, info = env.step(cmd, capture_cloud=False)
-        if terminated or truncated:
-            fell = info.get("failure_reason") == "fell"
-            break
+    fell = _hold(env, cmd, 2.0)
     reached = float(env.data.qpos[adr]) - q0
     return {
         "command": name,
