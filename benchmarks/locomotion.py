@@ -35,12 +35,10 @@ WAIST = [("roll 0.2", 0, 0.2), ("pitch 0.3", 1, 0.3), ("yaw 0.5", 2, 0.5)]
 WAIST_JOINTS = ("waist_roll_joint", "waist_pitch_joint", "waist_yaw_joint")
 
 
-def _fresh_env(policy: str):
+def _env(policy: str):
     from equivdp3 import sim
 
-    env = sim.make("loco_manip", condition="id", policy=policy, robot_yaw=math.pi)
-    env.reset(seed=0)
-    return env
+    return sim.make("loco_manip", condition="id", policy=policy, robot_yaw=math.pi)
 
 
 def _hold(env, cmd, seconds: float) -> bool:
@@ -52,11 +50,11 @@ def _hold(env, cmd, seconds: float) -> bool:
     return False
 
 
-def velocity_row(policy: str, name: str, vx: float, vy: float, wz: float, seconds: float):
+def velocity_row(env, name: str, vx: float, vy: float, wz: float, seconds: float):
     from equivdp3 import geometry as tf
     from equivdp3.spec import Command
 
-    env = _fresh_env(policy)
+    env.reset(seed=0)
     cmd = env.hold_command()
     cmd[Command.BASE_VEL] = (vx, vy, wz)
     start = tf.planar(env.privileged()["world_T_pelvis"])
@@ -72,10 +70,10 @@ def velocity_row(policy: str, name: str, vx: float, vy: float, wz: float, second
     }
 
 
-def waist_row(policy: str, name: str, axis: int, offset: float):
+def waist_row(env, name: str, axis: int, offset: float):
     from equivdp3.spec import Command
 
-    env = _fresh_env(policy)
+    env.reset(seed=0)
     joint = env.model.joint(WAIST_JOINTS[axis])
     adr = int(joint.qposadr[0])
     q0 = float(env.data.qpos[adr])
@@ -103,8 +101,9 @@ def main() -> None:
     print(f"# machine: {describe()}")
     results = {}
     for policy in args.policy:
-        rows = [velocity_row(policy, *v) for v in VELOCITIES]
-        waist = [waist_row(policy, *w) for w in WAIST]
+        env = _env(policy)  # every row starts from the same seeded reset
+        rows = [velocity_row(env, *v) for v in VELOCITIES]
+        waist = [waist_row(env, *w) for w in WAIST]
         results[policy] = {"velocity": rows, "waist": waist}
         print(f"## {policy}")
         print("| command | vx (m/s) | vy (m/s) | wz (rad/s) | fell |")

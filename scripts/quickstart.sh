@@ -19,8 +19,9 @@ echo "[quickstart] pipeline: generate -> train -> eval (grid 'quickstart', outpu
 "$eq" sweep --grid quickstart --launcher local --jobs 2 --out "$out" --data-root "$out"
 "$eq" report --runs "$out" --out "$out/report"
 # the wall clock of this call, set-up included (a resumed call counts only its own time)
+wall=$(($(date +%s) - started))
 printf '{"wall_s": %d, "finished": "%s", "cpu": "%s", "cores": %d}\n' \
-    "$(($(date +%s) - started))" "$(date -u +%Y-%m-%dT%H:%M:%SZ)" \
+    "$wall" "$(date -u +%Y-%m-%dT%H:%M:%SZ)" \
     "$(grep -m1 'model name' /proc/cpuinfo 2>/dev/null | cut -d: -f2 | sed 's/^ *//')" "$(nproc)" \
     > "$out/quickstart_time.json"
-echo "[quickstart] done in $(($(date +%s) - started)) s (quickstart_time.json)"
+echo "[quickstart] done in $wall s (quickstart_time.json)"
