@@ -13,11 +13,10 @@ import sys
 
 import numpy as np
 import torch
+from mirror_pairs import first_frames  # beside this file
 
-from equivdp3.data.store import ReplayDataset
 from equivdp3.policy import DP3Planner
 
-ROBOT_LINE = 0.18
 ALPHAS = (0.1, 1.0, 10.0, 100.0, 1000.0)
 
 
@@ -37,14 +36,8 @@ def loo_r2(z: np.ndarray, target: np.ndarray) -> float:
 
 def main() -> None:
     torch.set_num_threads(1)
-    ds = ReplayDataset.open(sys.argv[1])
-    offsets, clouds = [], []
-    for i in range(ds.n_episodes):
-        start, _ = ds.episode_bounds(i)
-        offsets.append(ds.episode_meta[i]["scene"]["box_start"][1] - ROBOT_LINE)
-        clouds.append(ds.array("point_cloud", start, start + 1)[0])
-    offset = np.array(offsets)
-    points = torch.tensor(np.stack(clouds))
+    offset, _, clouds = first_frames(sys.argv[1])
+    points = torch.tensor(clouds[:, 0])
     print(f"{len(offset)} demos | run | R^2 of the offset | R^2 of its size |offset|")
     for run in sys.argv[2:]:
         planner = DP3Planner.from_pretrained(f"{run}/policy").eval()

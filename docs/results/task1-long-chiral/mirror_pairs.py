@@ -17,8 +17,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from equivdp3.data.store import ReplayDataset
+from equivdp3.sim.tasks.loco_manip import LocoManipLongConfig
 
-ROBOT_LINE = 0.18
+ROBOT_LINE = LocoManipLongConfig().robot_xy[1]  # the shelf's centre line too
 FAR = 0.25
 MIRROR = np.array([1.0, -1.0, 1.0], dtype=np.float32)
 
@@ -27,18 +28,24 @@ def chamfer(a: np.ndarray, b: np.ndarray) -> float:
     return 0.5 * (cKDTree(b).query(a)[0].mean() + cKDTree(a).query(b)[0].mean())
 
 
-def main() -> None:
-    ds = ReplayDataset.open(sys.argv[1])
-    offsets, yaws, clouds, floor = [], [], [], []
+def first_frames(store: str, frames: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per demo: the box's offset from the robot's line, its yaw, and the clouds of the first
+    ``frames`` steps (E, frames, N, 3)."""
+    ds = ReplayDataset.open(store)
+    offsets, yaws, clouds = [], [], []
     for i in range(ds.n_episodes):
         start, _ = ds.episode_bounds(i)
         box = ds.episode_meta[i]["scene"]["box_start"]  # x, y, z, yaw
         offsets.append(box[1] - ROBOT_LINE)
         yaws.append(box[3])
-        first_two = ds.array("point_cloud", start, start + 2)
-        clouds.append(first_two[0])
-        floor.append(chamfer(first_two[0], first_two[1]))
-    offsets = np.array(offsets)
+        clouds.append(ds.array("point_cloud", start, start + frames))
+    return np.array(offsets), np.array(yaws), np.stack(clouds)
+
+
+def main() -> None:
+    offsets, yaws, first_two = first_frames(sys.argv[1], frames=2)
+    clouds = first_two[:, 0]
+    floor = [chamfer(a, b) for a, b in first_two]
     mirrored, plain = [], []
     print(
         "demo | box offset d (m) | yaw | partner | its d | yaw | Chamfer: mirror(demo) to partner, demo to partner (cm)"

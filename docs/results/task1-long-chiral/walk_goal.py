@@ -29,9 +29,8 @@ from equivdp3.policy import DP3Planner
 from equivdp3.sim.runners import run_episode
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "task1-long-b25"))
+from mirror_pairs import ROBOT_LINE  # noqa: E402  (beside this file)
 from replay_stance import STANCE, GoalRecorder  # noqa: E402  (the replay's own recorder)
-
-ROBOT_LINE = 0.18
 
 
 def summary(paths: list[str]) -> None:
