@@ -231,8 +231,38 @@ def test_equivdp3_centroid_sees_where_the_scene_lies_and_nothing_else_new(clouds
     assert gap.min() > 1e-2, gap
 
 
+def test_equivdp3_keypoints_move_exactly_with_the_cloud(clouds):
+    """The keypoints are SIM(3)-equivariant: under P -> s P R^T + t each point maps to
+    s p R^T + t (float64 evaluation, so to round-off), and they are learned (the planner's
+    loss reaches their weights); the latent that reads them sees a translation."""
+    enc = seeded_encoder("equivdp3_keypoints", 0).eval()
+    rot = random_rotations(len(clouds), generator=torch.Generator().manual_seed(1))
+    shift = torch.tensor([0.3, -0.2, 0.5])
+    moved = 1.7 * clouds @ rot.transpose(1, 2) + shift
+    with torch.no_grad():
+        k = enc.keypoints(clouds)
+        assert k.shape == (len(clouds), 4, 3)
+        torch.testing.assert_close(enc.keypoints(moved), 1.7 * k @ rot.transpose(1, 2) + shift)
+        z = enc(clouds)
+        gap = (enc(clouds + shift) - z).norm(dim=1) / z.norm(dim=1)
+    assert gap.min() > 1e-2, gap
+    enc.train()
+    enc(clouds).square().sum().backward()
+    assert enc.to_keypoints.weight.grad.abs().sum() > 0
+    with pytest.raises(ValueError, match="no keypoints"):
+        seeded_encoder("equivdp3", 0).keypoints(clouds)
+
+
 @pytest.mark.parametrize(
-    "name", ["equivdp3", "equivdp3_chiral", "equivdp3_centroid", "pointnet", "pointnet_aug"]
+    "name",
+    [
+        "equivdp3",
+        "equivdp3_chiral",
+        "equivdp3_centroid",
+        "equivdp3_keypoints",
+        "pointnet",
+        "pointnet_aug",
+    ],
 )
 def test_winners_backward_gives_the_plain_values_and_gradients(name, clouds):
     """The graph on each channel's winning point only (training's fast path) against the

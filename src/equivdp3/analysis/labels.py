@@ -31,6 +31,7 @@ ENCODER_LABELS: dict[str, str] = {
     "equivdp3": "EquivDP3 (ours)",
     "equivdp3_chiral": "EquivDP3, chiral",
     "equivdp3_centroid": "EquivDP3 + centroid",
+    "equivdp3_keypoints": "EquivDP3 + keypoints",
     "pointnet": "PointNet",
     "pointnet_aug": "PointNet+Aug",
     "dgcnn": "DGCNN",

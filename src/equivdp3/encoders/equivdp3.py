@@ -7,7 +7,7 @@ from torch import nn
 
 from equivdp3.encoders.base import PointCloudEncoder, winners_max_pool
 from equivdp3.encoders.registry import register
-from equivdp3.encoders.vn import VNBlock, VNStdFeature, sq_norm, vn_max_pool
+from equivdp3.encoders.vn import VNBlock, VNLinear, VNStdFeature, sq_norm, vn_max_pool
 
 LIFTS = ("covariance", "none")
 EVAL_PRECISIONS = ("float64", "module")
@@ -80,7 +80,16 @@ class EquivDP3Encoder(PointCloudEncoder):
     own frame, to the projection beside the invariant descriptor. Why: centring removes the
     one quantity that says where the scene lies relative to the sensor (for a pelvis-frame
     cloud, the robot's offset from what it sees); with it the latent keeps permutation
-    invariance only."""
+    invariance only.
+
+    ``keypoints=K`` (a departure from Algorithm 1) feeds K points to the projection as well:
+    p_k = mean + u_k, where u_k = VN-Linear(pooled features) are K equivariant vectors, so
+    each p_k moves exactly with the cloud under any rotation, translation and uniform scale
+    (SIM(3)-equivariant). Why: the centroid alone does not say where a part of the scene (the
+    box along a long shelf) lies relative to the sensor, because the direction from the
+    centroid to it is what the invariant scalars drop; learned equivariant points can carry
+    that offset in the cloud's own frame while the descriptor stays the invariant one. The
+    latent keeps permutation invariance only."""
 
     latent_dim = 128
     invariances = ("permutation", "rotation", "translation", "scale")
@@ -100,6 +109,7 @@ class EquivDP3Encoder(PointCloudEncoder):
         chiral: bool = False,
         winners_backward: bool = True,
         centroid: bool = False,
+        keypoints: int = 0,
     ):
         super().__init__()
         if lift not in LIFTS:
@@ -116,7 +126,9 @@ class EquivDP3Encoder(PointCloudEncoder):
         self.eval_precision = eval_precision
         self.winners_backward = winners_backward
         self.centroid = centroid
-        if centroid:
+        if keypoints < 0:
+            raise ValueError(f"keypoints must be >= 0, got {keypoints}")
+        if centroid or keypoints:
             self.invariances = ("permutation",)
         elif not layernorm:
             self.invariances = ("permutation", "rotation", "translation")
@@ -133,10 +145,32 @@ class EquivDP3Encoder(PointCloudEncoder):
         self.std_feature = VNStdFeature(c_in, frame_widths, chiral=chiral, **gate_cfg)
         d_inv = self.std_feature.out_features
         self.norm_in = nn.LayerNorm(d_inv, eps=ln_eps) if layernorm else nn.Identity()
-        self.proj = nn.Linear(d_inv + (3 if centroid else 0), latent_dim)
+        self.to_keypoints = VNLinear(c_in, keypoints) if keypoints else None
+        located = (3 if centroid else 0) + 3 * keypoints
+        self.proj = nn.Linear(d_inv + located, latent_dim)
         self.norm_out = nn.LayerNorm(latent_dim) if layernorm else nn.Identity()
 
     def encode(self, points: torch.Tensor) -> torch.Tensor:
+        inv, mean, pooled = self._vn(points)
+        located = [mean] if self.centroid else []
+        if self.to_keypoints is not None:
+            located.append(self._keypoints(mean, pooled).flatten(1))
+        features = self.norm_in(inv.to(points.dtype))
+        if located:
+            features = torch.cat([features, *(x.to(points.dtype) for x in located)], dim=-1)
+        return self.norm_out(self.proj(features))
+
+    def keypoints(self, points: torch.Tensor) -> torch.Tensor:
+        """The K equivariant points the projection reads (``keypoints=K``): (B, K, 3), in the
+        cloud's frame."""
+        if self.to_keypoints is None:
+            raise ValueError("this encoder has no keypoints (keypoints=0)")
+        _, mean, pooled = self._vn(points)
+        return self._keypoints(mean, pooled).transpose(1, 2).to(points.dtype)
+
+    def _vn(self, points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The invariant descriptor (B, 3C), the cloud's mean (B, 3) and the pooled
+        equivariant features (B, 3, C), in the evaluation dtype."""
         promote = not self.training and self.eval_precision == "float64"
         x = points.double() if promote else points
         mean = x.mean(dim=1, keepdim=True)
@@ -147,11 +181,12 @@ class EquivDP3Encoder(PointCloudEncoder):
             v = centred.unsqueeze(-1)  # (B, N, 3, 1)
         if promote and not torch.is_grad_enabled():
             v = pool_contenders(self.blocks, v, SCREEN_TOL)
-        inv = self.std_feature(self._pooled(v)).to(points.dtype)  # (B, 3C), invariant, degree 2
-        features = self.norm_in(inv)
-        if self.centroid:
-            features = torch.cat([features, mean[:, 0].to(points.dtype)], dim=-1)
-        return self.norm_out(self.proj(features))
+        pooled = self._pooled(v)
+        return self.std_feature(pooled), mean[:, 0], pooled  # invariant, degree 2
+
+    def _keypoints(self, mean: torch.Tensor, pooled: torch.Tensor) -> torch.Tensor:
+        """mean + u_k for the K equivariant vectors u_k = VN-Linear(pooled): (B, 3, K)."""
+        return mean[:, :, None] + self.to_keypoints(pooled)
 
     def _pooled(self, v: torch.Tensor) -> torch.Tensor:
         """The VN blocks and the per-channel max-pool: (B, N, 3, c_in) -> (B, 3, C)."""
@@ -200,3 +235,13 @@ class CentroidEquivDP3Encoder(EquivDP3Encoder):
 
     def __init__(self, **cfg):
         super().__init__(**{"centroid": True, **cfg})
+
+
+@register("equivdp3_keypoints")
+class KeypointEquivDP3Encoder(EquivDP3Encoder):
+    """EquivDP3 that also reads out 4 learned SIM(3)-equivariant points (``keypoints=4``),
+    beyond the paper: the invariant descriptor of the scene's shape plus where its parts lie
+    relative to the sensor."""
+
+    def __init__(self, **cfg):
+        super().__init__(**{"keypoints": 4, **cfg})

@@ -40,6 +40,7 @@ ALL_ROWS: tuple[tuple[str, str, dict], ...] = (
     ("PCT", "pct", {}),
     ("EquivDP3, chiral", "equivdp3_chiral", {}),
     ("EquivDP3 + centroid", "equivdp3_centroid", {}),
+    ("EquivDP3 + keypoints", "equivdp3_keypoints", {}),
     DEFAULT_ROWS[3],
 )
 
@@ -47,6 +48,7 @@ PAPER_PARAMETERS = {
     **PAPER_ENCODER_PARAMETERS,
     "equivdp3_chiral": PAPER_ENCODER_PARAMETERS["equivdp3"],  # one frame vector fewer to learn
     "equivdp3_centroid": PAPER_ENCODER_PARAMETERS["equivdp3"],  # 3 x 128 more weights
+    "equivdp3_keypoints": PAPER_ENCODER_PARAMETERS["equivdp3"],  # 4 x 128 + 12 x 128 more
     "blind": PAPER_ENCODER_PARAMETERS["equivdp3"],  # the paper's blind keeps EquivDP3's encoder
     "proprio": 0,
 }
