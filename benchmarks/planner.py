@@ -10,10 +10,8 @@ measured in the same run (a STREAM-like copy): the share of that limit a path re
     .venv/bin/python benchmarks/planner.py --device cuda --paths bf16 --compile
 
 Judged against the paper's real-time budget (160 ms per chunk = 8 steps at 50 Hz), its GPU
-figure (52.2 ms, EquivDP3) and DP3's own code as once measured on an AMX Xeon
-(docs/reference.md, "DP3 reference speed on CPU": 1.26-1.45 s per paper-size chunk, 4.8
-training samples/s at batch 32; CPUs differ, so the ratios here are against our own plain
-path in the same run). Speed
+figure (52.2 ms, EquivDP3); CPUs differ, so the ratios here are against our own plain
+path in the same run. Speed
 is measured here, never asserted in tests. The untrained planners' normalisers are fitted to
 [-1, 1], so chunk differences are in normalised units (commands span [-1, 1]).
 """

@@ -100,10 +100,9 @@ def test_commands_clipped_to_policy_range(policy):
 
 
 def test_stands_walks_turns_and_sidesteps(policy):
-    """Measured recipe: no fall; vx 0.5 -> ~0.4 m/s, yaw ~95 %, sideways ~55 %.
-
-    See docs/reference.md, "Locomotion policy, measured behaviour".
-    """
+    """No fall, and each command tracked within wide bounds (forward speed and sideways
+    speed fall short of the command, the yaw rate nearly matches it; docs/reference.md,
+    "Locomotion policy, measured behaviour")."""
     model = _model()
     data = mujoco.MjData(model)
     ctl = LocomotionController(

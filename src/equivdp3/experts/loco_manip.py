@@ -84,7 +84,7 @@ class LocoManipExpertConfig:
     """Grasp geometry (metres) and the walking law (``robot.stance``)."""
 
     pre: float = 0.04  # palms this far outside the box faces before squeezing
-    # squeeze targets this far inside the faces (~25 N; docs/reference.md, "Palm friction grasp")
+    # squeeze targets this far inside the faces (a firm grip; docs/reference.md, "Palm friction grasp")
     squeeze: float = 0.03
     stance_far: float = 0.45  # pelvis behind the box centre before engaging
     stance_grasp: float = 0.30

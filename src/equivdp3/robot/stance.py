@@ -1,7 +1,7 @@
 """Walking to a planar pelvis goal: the closed-loop law on top of the locomotion policy.
 
-The locomotion policy takes (vx, vy, wz), and it under-shoots turns by about 10 % and forward
-speed by about 20 % (docs/reference.md, "Carrying while walking"), so a stance is reached
+The locomotion policy takes (vx, vy, wz), and it under-shoots turns and forward speed
+(docs/results/benchmarks/locomotion.json; docs/reference.md, "Carrying while walking"), so a stance is reached
 only by closing the loop on the pelvis pose. The law: far from the goal (> ``far_distance``)
 turn to the bearing and walk forward, holding the spot where a turn on the spot began
 (turning in place, the gait drifts); near it, body-frame P control on x, y and heading with

@@ -1,8 +1,9 @@
 """The G1 head depth camera (RealSense D435) as a ray caster, and its egocentric point cloud.
 
 Why rays and not the renderer: without a GPU, ``mujoco.mj_multiRay`` against the robot's
-collision capsules and the scene primitives costs 1-3 ms per capture, rendering depth with
-llvmpipe a flat 15 ms (docs/reference.md, "Head depth camera"); both give the same depths.
+collision capsules and the scene primitives costs about 3 ms per capture
+(docs/results/benchmarks/sim_*.json), rendering depth with llvmpipe several times more
+(docs/reference.md, "Head depth camera"); both give the same depths.
 Geoms that no ray to a cropped point can touch are hidden during the cast
 (``CameraConfig.cull_outside_view``).
 

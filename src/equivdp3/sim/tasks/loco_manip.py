@@ -25,10 +25,11 @@ gated on ``sg2``. ``info["subgoals"]`` holds the step each was first reached.
 anywhere along the shelf: its centre's y drawn from +-24 cm around the robot's line instead of
 +-2.5 cm (as far as the box stays on the shelf), x from +-4 cm instead of +-2.5 cm. Where to
 stand, and where to put the hands, is then visible only in the cloud. The grasp and an
-averaged stance tolerate about +-13 cm of that (docs/results/task1-wide-b10), so
+averaged stance tolerate the middle 27 cm of that (where the blind control placed,
+docs/results/task1-wide-b10/box_positions.txt), so
 ``loco_manip_long`` stretches the shelf to 1.30 m and draws the box's y from +-45 cm: at its
 ends the box centre is 0.45 m to the side of the start pose and still wholly in the head
-camera's view (about 200 of the 1024 points).
+camera's view (more than 100 of the 1024 points, tests/sim).
 
 The bin is 0.30 m deep: the G1's wrists cannot reach below about the pelvis height in front of
 the body, and the locomotion policy has no base-height input (the base-height command is
