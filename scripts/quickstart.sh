@@ -22,6 +22,6 @@ echo "[quickstart] pipeline: generate -> train -> eval (grid 'quickstart', outpu
 wall=$(($(date +%s) - started))
 printf '{"wall_s": %d, "finished": "%s", "cpu": "%s", "cores": %d}\n' \
     "$wall" "$(date -u +%Y-%m-%dT%H:%M:%SZ)" \
-    "$(grep -m1 'model name' /proc/cpuinfo 2>/dev/null | cut -d: -f2 | sed 's/^ *//')" "$(nproc)" \
+    "$(grep -m1 'model name' /proc/cpuinfo 2>/dev/null | cut -d: -f2 | sed 's/^ *//')" "$(getconf _NPROCESSORS_ONLN)" \
     > "$out/quickstart_time.json"
 echo "[quickstart] done in $wall s (quickstart_time.json)"

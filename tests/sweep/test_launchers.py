@@ -9,6 +9,7 @@ import pytest
 
 from equivdp3.sweep.grid import load_grid
 from equivdp3.sweep.launchers import make_launcher
+from equivdp3.sweep.launchers.local import threads_per_chain
 from equivdp3.sweep.plan import plan
 from equivdp3.sweep.run import run_sweep, state_dir_of
 from equivdp3.sweep.status import sweep_status
@@ -38,6 +39,20 @@ def test_local_launcher_is_idempotent(tmp_path, tiny_grid):
 
     chain = plan(grid, out, tmp_path)[0]
     assert set(run_chain(chain, str(state_dir_of(out)))["jobs"].values()) == {"skipped"}
+
+
+def test_local_threads_split_the_allowed_cores_and_honour_omp_num_threads(monkeypatch):
+    """Each chain gets its share of the cores this process may use; an OMP_NUM_THREADS the
+    caller set caps it (two sweeps side by side, each told one thread)."""
+    monkeypatch.setattr("os.sched_getaffinity", lambda pid: {0, 1, 2, 3}, raising=False)
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    assert [threads_per_chain(j) for j in (1, 2, 3, 8)] == [4, 2, 1, 1]
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")
+    assert threads_per_chain(1) == 1
+    monkeypatch.setenv("OMP_NUM_THREADS", "8")
+    assert threads_per_chain(2) == 2
+    monkeypatch.setenv("OMP_NUM_THREADS", "auto")  # not a count: ignored
+    assert threads_per_chain(1) == 4
 
 
 def test_slurm_array_built_and_run_with_submitit(tmp_path, tiny_grid):

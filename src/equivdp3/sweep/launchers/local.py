@@ -32,6 +32,18 @@ def _die_with_parent() -> None:
     libc.prctl(pr_set_pdeathsig, signal.SIGTERM, 0, 0, 0)
 
 
+def threads_per_chain(jobs: int) -> int:
+    """Torch threads for each of ``jobs`` chains: the cores this process may run on (its CPU
+    affinity, as ``taskset`` or a batch allocation sets it) split between them, capped by an
+    ``OMP_NUM_THREADS`` the caller set. Why the cap: two sweeps started side by side each
+    assume the whole machine, and two threads per chain on cores already taken by the other
+    sweep's chains oversubscribe them (measured: a training step several times slower)."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    threads = max(1, (cores or 1) // jobs)
+    cap = os.environ.get("OMP_NUM_THREADS", "")
+    return min(threads, int(cap)) if cap.isdigit() and int(cap) >= 1 else threads
+
+
 class LocalLauncher(Launcher):
     name = "local"
 
@@ -53,7 +65,7 @@ class LocalLauncher(Launcher):
         with ProcessPoolExecutor(
             max_workers=min(self.jobs, len(chains)), mp_context=ctx, initializer=_die_with_parent
         ) as pool:
-            threads = max(1, (os.cpu_count() or 1) // self.jobs)
+            threads = threads_per_chain(self.jobs)
             progress = self.jobs == 1  # one chain at a time: its progress bars stay readable
             futures = {pool.submit(run_chain, c, state_dir, threads, progress): c for c in chains}
             for fut in as_completed(futures):
