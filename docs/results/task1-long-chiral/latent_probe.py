@@ -20,6 +20,10 @@ from equivdp3.policy import DP3Planner
 ALPHAS = (0.1, 1.0, 10.0, 100.0, 1000.0)
 
 
+def standardised(x: np.ndarray) -> np.ndarray:
+    return (x - x.mean(0)) / (x.std(0) + 1e-9)
+
+
 def loo_r2(z: np.ndarray, target: np.ndarray) -> float:
     best = -np.inf
     for alpha in ALPHAS:
@@ -43,7 +47,7 @@ def main() -> None:
         planner = DP3Planner.from_pretrained(f"{run}/policy").eval()
         with torch.no_grad():
             z = planner.encoder(points).double().numpy()
-        z = (z - z.mean(0)) / (z.std(0) + 1e-9)
+        z = standardised(z)
         name = run.rstrip("/").split("/runs/")[-1]
         print(f" | {name} | {loo_r2(z, offset):.2f} | {loo_r2(z, np.abs(offset)):.2f}")
 

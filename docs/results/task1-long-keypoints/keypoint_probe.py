@@ -19,12 +19,8 @@ import torch
 from equivdp3.policy import DP3Planner
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "task1-long-chiral"))
-from latent_probe import loo_r2  # noqa: E402  (the chiral folder's probe)
+from latent_probe import loo_r2, standardised  # noqa: E402  (the chiral folder's probe)
 from mirror_pairs import first_frames  # noqa: E402
-
-
-def standardised(x: np.ndarray) -> np.ndarray:
-    return (x - x.mean(0)) / (x.std(0) + 1e-9)
 
 
 def main() -> None:
