@@ -30,11 +30,42 @@ def test_sim_hash_follows_the_simulation_sources(tmp_path, monkeypatch):
         (tmp_path / "analysis" / "b.py").write_text("x = 1\n")  # not the simulation
         stamp_mod.sim_hash.cache_clear()
         assert stamp_mod.sim_hash() == before
-        (tmp_path / "sim" / "a.py").write_text("# a changed scene\n")
+        (tmp_path / "sim" / "a.py").write_text('"""A reworded docstring."""\n\n# sim\n')
+        stamp_mod.sim_hash.cache_clear()
+        assert stamp_mod.sim_hash() == before  # no code changed
+        (tmp_path / "sim" / "a.py").write_text("FRICTION = 0.8\n")
         stamp_mod.sim_hash.cache_clear()
         assert stamp_mod.sim_hash() != before
     finally:
         stamp_mod.sim_hash.cache_clear()
+
+
+def test_definition_tokens_keep_code_and_drop_what_does_not_run():
+    plain = "def f(x):\n    return x + 1\n"
+    documented = 'def f(x):\n    """Why."""\n    # how\n\n    return x + 1  # the step\n'
+    assert stamp_mod.definition_tokens(plain) == stamp_mod.definition_tokens(documented)
+    assert stamp_mod.definition_tokens(plain) != stamp_mod.definition_tokens(
+        plain.replace("1", "2")
+    )
+    one_line = 'def f(x): """Why."""; return x + 1\n'  # the code beside a docstring stays
+    assert b"return" in stamp_mod.definition_tokens(one_line)
+    # a name no simulation reads may change; the others may not
+    spec = 'TASKS = ("a",)\nENCODERS = ("e",)\n'
+    more_encoders = spec.replace('("e",)', '("e", "f")')
+    skip = stamp_mod.NOT_SIMULATION
+    assert stamp_mod.definition_tokens(spec, skip) == stamp_mod.definition_tokens(
+        more_encoders, skip
+    )
+    more_tasks = spec.replace('("a",)', '("a", "b")')
+    assert stamp_mod.definition_tokens(spec, skip) != stamp_mod.definition_tokens(more_tasks, skip)
+    # an f-string is one token whatever the Python version tokenizes it into
+    assert b'STRING f"a{b!r:>3}c"' in stamp_mod.definition_tokens('x = f"a{b!r:>3}c"\n')
+
+
+def test_the_names_spec_py_keeps_out_of_the_simulation_hash_exist():
+    from equivdp3 import spec
+
+    assert all(hasattr(spec, name) for name in stamp_mod.NOT_SIMULATION)
 
 
 def test_an_episode_log_of_another_simulation_is_not_resumed(tmp_path):

@@ -2,20 +2,26 @@
 
 ``code``: the package version, and where it runs from a git checkout the commit and whether
 the package sources differ from it (``dirty``). ``sim``: a hash of the simulation and task
-definitions (the sources of ``sim/``, ``robot/``, ``experts/``, ``geometry.py`` and
-``spec.py``; the robot model and the locomotion policy are pinned by the ``holosoma``
-package versions), so results of two simulation versions are never mixed unnoticed. ``machine``: CPU model and the flags that
-pick fast paths; ``packages``: versions of the libraries whose numerics the results depend
-on.
+definitions (the code of ``sim/``, ``robot/``, ``experts/``, ``geometry.py`` and ``spec.py``;
+the robot model and the locomotion policy are pinned by the ``holosoma`` package versions),
+so results of two simulation versions are never mixed unnoticed. The hash reads the code's
+tokens, not its text: comments, docstrings and blank lines, and the names in ``spec.py`` that
+no simulation reads (``NOT_SIMULATION``: encoders, inference paths), leave it as it was, so
+a new encoder or a reworded docstring does not part results of one simulation. ``machine``:
+CPU model and the flags that pick fast paths; ``packages``: versions of the libraries whose
+numerics the results depend on.
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
+import io
 import os
 import shlex
 import subprocess
 import sys
+import tokenize
 from functools import cache
 from importlib import metadata
 from pathlib import Path
@@ -26,6 +32,16 @@ from equivdp3.machine import cpu_info
 
 PACKAGE = Path(__file__).resolve().parent
 SIM_DEFINITION = ("sim", "robot", "experts", "geometry.py", "spec.py")
+# spec.py's module-level names that the simulation, the tasks and the experts never read
+NOT_SIMULATION = (
+    "PRECISIONS",
+    "BEYOND_PAPER_ENCODERS",
+    "SIGHTED_ENCODERS",
+    "PAPER_SIGHTED_ENCODERS",
+    "CLOUDLESS_ENCODERS",
+    "ENCODERS",
+    "PAPER_ENCODER_PARAMETERS",
+)
 PACKAGES = (
     "torch",
     "mujoco",
@@ -68,13 +84,75 @@ def code() -> dict[str, Any]:
 
 @cache
 def sim_hash() -> str:
+    return definition_hash(PACKAGE)
+
+
+def definition_hash(package: Path) -> str:
+    """The simulation hash of the package sources under ``package`` (for this checkout:
+    ``sim_hash``; scripts/sim_versions.py applies it to the sources of other commits)."""
     h = hashlib.sha256()
-    paths = [PACKAGE / name for name in SIM_DEFINITION]
+    paths = [package / name for name in SIM_DEFINITION]
     files = sorted(q for p in paths for q in ([p] if p.is_file() else p.rglob("*.py")))
     for path in files:
-        h.update(str(path.relative_to(PACKAGE)).encode())
-        h.update(path.read_bytes())
+        h.update(str(path.relative_to(package)).encode())
+        h.update(definition_tokens(path.read_text(encoding="utf-8"), NOT_SIMULATION))
     return "sha256:" + h.hexdigest()[:16]
+
+
+def definition_tokens(source: str, skip_names: tuple[str, ...] = ()) -> bytes:
+    """The tokens of a module that decide what it does, one per line: no comments, blank
+    lines or docstrings, and no module-level assignment to a name in ``skip_names``. Tokens,
+    not an AST dump, because ``ast.dump`` changes between Python versions; an f-string is
+    one token, its source text, as Python 3.11 reads it (3.12 splits it into parts)."""
+    tree = ast.parse(source)
+    dropped = []  # statements whose tokens, and the NEWLINE that ends them, are left out
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef):
+            first = node.body[0] if node.body else None
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+                if isinstance(first.value.value, str):
+                    dropped.append(first)
+    for node in tree.body:
+        targets = node.targets if isinstance(node, ast.Assign) else [getattr(node, "target", None)]
+        if isinstance(node, ast.Assign | ast.AnnAssign) and any(
+            isinstance(t, ast.Name) and t.id in skip_names for t in targets
+        ):
+            dropped.append(node)
+    spans = [((n.lineno, n.col_offset), (n.end_lineno, n.end_col_offset)) for n in dropped]
+    lines = source.splitlines(keepends=True)
+    kept, after_dropped, fstring_depth, fstring_start = [], False, 0, None
+    for tok in tokenize.generate_tokens(io.StringIO(source).readline):
+        name = tokenize.tok_name[tok.type]
+        if name in ("COMMENT", "NL"):
+            continue
+        if any(a <= tok.start < b for a, b in spans):
+            after_dropped = True
+            continue
+        if name == "NEWLINE" and after_dropped:
+            after_dropped = False
+            continue
+        after_dropped = False
+        if name == "FSTRING_START":
+            fstring_depth += 1
+            fstring_start = fstring_start or tok.start
+            continue
+        if fstring_depth:
+            if name == "FSTRING_END":
+                fstring_depth -= 1
+                if not fstring_depth:
+                    text = _source_between(lines, fstring_start, tok.end)
+                    kept.append(f"STRING {text}")
+                    fstring_start = None
+            continue
+        kept.append(f"{name} {tok.string}")
+    return "\n".join(kept).encode()
+
+
+def _source_between(lines: list[str], start: tuple[int, int], end: tuple[int, int]) -> str:
+    (r0, c0), (r1, c1) = start, end
+    if r0 == r1:
+        return lines[r0 - 1][c0:c1]
+    return lines[r0 - 1][c0:] + "".join(lines[r0 : r1 - 1]) + lines[r1 - 1][:c1]
 
 
 @cache
