@@ -96,6 +96,8 @@ def check_invariance_cmd(
     ] = False,
 ) -> None:
     """Reproduce the paper's invariance table: mean ||f(gP) - f(P)|| / ||f(P)||."""
+    import shlex
+
     from equivdp3.encoders.invariance import (
         ALL_ROWS,
         DEFAULT_ROWS,
@@ -109,7 +111,12 @@ def check_invariance_cmd(
         trials=trials, num_points=points, seed=seed, device=device, rows=rows
     )
     if out is not None:
-        save_results(results, out)
+        command = (
+            f"equivdp3 check-invariance --trials {trials} --points {points} --seed {seed} "
+            f"--device {device}{' --all-encoders' if all_encoders else ''} "
+            f"--out {shlex.quote(str(out))}"
+        )
+        save_results(results, out, command)
     typer.echo(format_results(results, format.value))
 
 

@@ -12,9 +12,10 @@ from equivdp3.layout import INVARIANCE
 def test_the_report_sets_our_invariance_errors_beside_table_i(tree, tmp_path):
     tree.add_eval("pick_place", "equivdp3", 10, 42, "id", 18, 20)
     results = run_invariance_check(trials=2, num_points=64, rows=DEFAULT_ROWS)
-    save_results(results, tree.root / INVARIANCE)
+    save_results(results, tree.root / INVARIANCE, "equivdp3 check-invariance --trials 2")
     saved = json.loads((tree.root / INVARIANCE).read_text())
     assert saved["stamp"]["code"] and len(saved["results"]) == len(DEFAULT_ROWS)
+    assert saved["command"] == "equivdp3 check-invariance --trials 2"
     text = build_report(tree.root, tmp_path / "r", figures=False).read_text()
     section = text.split("## Invariance (the paper's Table I)")[1].split("\n## ")[0]
     ours = {r.label: r for r in results}

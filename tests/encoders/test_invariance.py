@@ -91,7 +91,7 @@ def test_encoder_table_lists_every_encoder():
     assert len(table.splitlines()) == 2 + len(ENCODERS)
 
 
-def test_cli_commands():
+def test_cli_commands(tmp_path):
     runner = CliRunner()
     out = runner.invoke(app, ["encoders"])
     assert out.exit_code == 0 and "| pointnet | 75,648 |" in out.output
@@ -113,7 +113,12 @@ def test_cli_commands():
             "--format",
             "json",
             "--all-encoders",
+            "--out",
+            str(tmp_path / "inv.json"),
         ],
     )
     assert out.exit_code == 0, out.output
     assert {"DGCNN", "PCT", "EquivDP3, chiral"} <= {r["label"] for r in json.loads(out.output)}
+    saved = json.loads((tmp_path / "inv.json").read_text())
+    assert saved["command"].startswith("equivdp3 check-invariance --trials 1 --points 24")
+    assert "--all-encoders" in saved["command"] and saved["stamp"]["sim"]

@@ -421,3 +421,76 @@ def test_a_pelvis_frame_planner_samples_world_goals_from_its_relative_ones():
     torch.testing.assert_close(chunks["pelvis"], expected, atol=1e-5, rtol=0)
     goal = Command.BASE_GOAL
     assert not torch.allclose(chunks["pelvis"][:, goal], chunks["world"][:, goal])
+
+
+def _shelf_scenes(rng, n):
+    """n clouds of 64 points in the pelvis frame: a fixed shelf slab and a box whose place
+    along y varies, the robot at the world origin facing +x; the demo's stance goal is the
+    box's place on the floor (a point the cloud shows: from a centred cloud alone no
+    equivariant point can know which side the robot stands on)."""
+    from equivdp3.spec import COMMAND_DIM, STATE_DIM, Command, State
+
+    box_y = rng.uniform(-0.4, 0.4, n)
+    shelf = rng.uniform([0.8, -0.6, 0.0], [1.0, 0.6, 0.05], size=(n, 48, 3))
+    box = np.array([0.9, 0.0, 0.2]) + rng.normal(0.0, 0.03, size=(n, 16, 3))
+    box[..., 1] += box_y[:, None]
+    clouds = np.concatenate([shelf, box], axis=1)
+    state = np.zeros((n, 2, STATE_DIM))
+    state[..., State.BASE_QUAT] = [1.0, 0.0, 0.0, 0.0]
+    action = np.zeros((n, 8, COMMAND_DIM))
+    action[..., Command.BASE_GOAL.start] = 0.9
+    action[..., Command.BASE_GOAL.start + 1] = box_y[:, None]
+    batch = {
+        "point_cloud": np.repeat(clouds[:, None], 2, axis=1),
+        "state": state,
+        "action": action,
+    }
+    return {k: torch.as_tensor(v, dtype=torch.float32) for k, v in batch.items()}, box_y
+
+
+def test_the_keypoint_goal_loss_reads_the_goal_from_the_pelvis_and_teaches_the_keypoint():
+    """The auxiliary loss compares the first keypoint with the current step's stance goal in
+    the current pelvis frame, and optimising it alone moves that keypoint onto the goal as
+    the box moves (docs/learning.md, "A keypoint told where to stand")."""
+    from equivdp3.spec import Command, State
+
+    with pytest.raises(PolicyConfigError, match="keypoint_goal_weight"):
+        preset("cpu", keypoint_goal_weight=-1.0)
+    with pytest.raises(PolicyConfigError, match="keypoints"):
+        DP3Planner(preset("cpu", encoder="pointnet", keypoint_goal_weight=1.0, **TINY))
+    torch.manual_seed(0)
+    small = dict(down_dims=(16, 32, 64), step_embed_dim=16, horizon=8, n_action_steps=4)
+    planner = DP3Planner(
+        preset("cpu", encoder="equivdp3_keypoints", keypoint_goal_weight=1.0, **small), seed=0
+    )
+    rng = np.random.default_rng(0)
+    batch, _ = _shelf_scenes(rng, 4)
+    # known values: the pelvis at (1, 0) facing +y sees the world point (1, 1) 1 m ahead
+    batch["state"][:, :, State.BASE_POS] = torch.tensor([1.0, 0.0, 0.8])
+    batch["state"][:, :, State.BASE_QUAT] = torch.tensor(
+        [np.cos(np.pi / 4), 0, 0, np.sin(np.pi / 4)]
+    )
+    batch["action"][:, :, Command.BASE_GOAL] = torch.tensor([1.0, 1.0, 0.0])
+    keypoint = planner.encoder.keypoints(batch["point_cloud"][:, -1])[:, 0, :2]
+    expected = ((keypoint - torch.tensor([1.0, 0.0])) ** 2).mean()
+    torch.testing.assert_close(planner.keypoint_goal_loss(batch), expected, atol=1e-5, rtol=1e-5)
+
+    opt = torch.optim.Adam(planner.encoder.parameters(), lr=3e-3)
+    test, box_y = _shelf_scenes(np.random.default_rng(1), 64)
+
+    def held_out():
+        with torch.no_grad():
+            planner.encoder.eval()
+            keypoint = planner.encoder.keypoints(test["point_cloud"][:, -1])[:, 0].numpy()
+            loss = float(planner.keypoint_goal_loss(test))
+            planner.encoder.train()
+        return loss, np.corrcoef(keypoint[:, 1], box_y)[0, 1]
+
+    first, first_corr = held_out()
+    for _ in range(100):
+        loss = planner.keypoint_goal_loss(_shelf_scenes(rng, 16)[0])
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    last, corr = held_out()
+    assert last < 0.05 * first and corr > max(0.8, first_corr + 0.1)

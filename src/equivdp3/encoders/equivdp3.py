@@ -128,6 +128,7 @@ class EquivDP3Encoder(PointCloudEncoder):
         self.centroid = centroid
         if keypoints < 0:
             raise ValueError(f"keypoints must be >= 0, got {keypoints}")
+        self.num_keypoints = keypoints
         if centroid or keypoints:
             self.invariances = ("permutation",)
         elif not layernorm:
@@ -153,7 +154,7 @@ class EquivDP3Encoder(PointCloudEncoder):
     def encode(self, points: torch.Tensor) -> torch.Tensor:
         inv, mean, pooled = self._vn(points)
         located = [mean] if self.centroid else []
-        if self.to_keypoints is not None:
+        if self.num_keypoints:
             located.append(self._keypoints(mean, pooled).flatten(1))
         features = self.norm_in(inv.to(points.dtype))
         if located:
@@ -163,7 +164,7 @@ class EquivDP3Encoder(PointCloudEncoder):
     def keypoints(self, points: torch.Tensor) -> torch.Tensor:
         """The K equivariant points the projection reads (``keypoints=K``): (B, K, 3), in the
         cloud's frame."""
-        if self.to_keypoints is None:
+        if not self.num_keypoints:
             raise ValueError("this encoder has no keypoints (keypoints=0)")
         _, mean, pooled = self._vn(points)
         return self._keypoints(mean, pooled).transpose(1, 2).to(points.dtype)

@@ -176,12 +176,15 @@ def format_results(results: list[InvarianceResult], fmt: str = "md") -> str:
     return "\n".join(lines)
 
 
-def save_results(results: list[InvarianceResult], path: str | Path) -> Path:
-    """Write the results with the stamp of the code and machine that measured them
-    (atomically); ``equivdp3 report`` sets them beside the paper's Table I when the file is
-    ``<runs>/invariance.json``."""
+def save_results(
+    results: list[InvarianceResult], path: str | Path, command: str | None = None
+) -> Path:
+    """Write the results with the command that ran and the stamp of the code and machine
+    that measured them (atomically); ``equivdp3 report`` sets them beside the paper's Table I
+    when the file is ``<runs>/invariance.json``."""
     path = Path(path)
-    atomic_write_json(path, {"stamp": stamp(), "results": [asdict(r) for r in results]})
+    record = {"stamp": stamp(), "results": [asdict(r) for r in results]}
+    atomic_write_json(path, {"command": command, **record} if command else record)
     return path
 
 

@@ -64,6 +64,10 @@ class PlannerConfig:
     # (as recorded), "pelvis" (relative to the current pelvis) or "subtask" (as recorded in
     # the task's world_goal_subtasks, relative to the pelvis in the others; goal_frame.py)
     goal_frame: str = "world"
+    # beyond the paper, off by default: the weight of an auxiliary loss that asks the
+    # encoder's first keypoint (``keypoints=K``) to lie on the stance goal of the window's
+    # current step, seen from the current pelvis (metres^2, x and y); planner.py
+    keypoint_goal_weight: float = 0.0
 
     def __post_init__(self) -> None:
         self.down_dims = tuple(int(d) for d in self.down_dims)
@@ -125,6 +129,15 @@ class PlannerConfig:
         if self.goal_frame not in GOAL_FRAMES:
             raise PolicyConfigError(
                 f"goal_frame must be one of {GOAL_FRAMES}, got {self.goal_frame!r}"
+            )
+        if self.keypoint_goal_weight < 0:
+            raise PolicyConfigError(
+                f"keypoint_goal_weight must be >= 0, got {self.keypoint_goal_weight}"
+            )
+        if self.keypoint_goal_weight and self.cloud_normalisation != "none":
+            raise PolicyConfigError(
+                "keypoint_goal_weight compares a keypoint with a goal in metres; it needs "
+                "cloud_normalisation='none'"
             )
         if self.cloud_normalisation not in CLOUD_NORMALISATIONS:
             raise PolicyConfigError(

@@ -38,7 +38,7 @@ from equivdp3.policy.fast import cast_inputs, int8_available, path_copy, time_pa
 from equivdp3.policy.goal_frame import from_planned, goal_to_pelvis, goal_to_world, to_planned
 from equivdp3.policy.normalizer import IsotropicScale, MinMaxNormalizer
 from equivdp3.policy.unet import ConditionalUnet1D
-from equivdp3.spec import PRECISIONS
+from equivdp3.spec import PRECISIONS, Command
 
 FORMAT = "equivdp3.policy/1"
 AUTO_MIN_GAIN = 0.9  # auto leaves fp32 only for a path at most this fraction of its time
@@ -170,6 +170,11 @@ class DP3Planner(nn.Module):
             config.step_embed_dim,
             config.conv_impl,
         )
+        if config.keypoint_goal_weight and not getattr(self.encoder, "num_keypoints", 0):
+            raise PolicyConfigError(
+                f"keypoint_goal_weight needs an encoder with keypoints (equivdp3_keypoints); "
+                f"{config.encoder} has none"
+            )
         self.action_normalizer = MinMaxNormalizer(config.planned_dim)
         self.state_normalizer = MinMaxNormalizer(
             config.state_dim, min_span=config.state_min_span, clip=config.state_clip
@@ -319,7 +324,22 @@ class DP3Planner(nn.Module):
         noisy = scheduler.add_noise(x0, noise, steps)
         pred = self.unet(noisy, steps, cond)
         target = x0 if self.config.prediction_type == "sample" else noise
-        return F.mse_loss(pred, target)
+        loss = F.mse_loss(pred, target)
+        if self.config.keypoint_goal_weight:
+            loss = loss + self.config.keypoint_goal_weight * self.keypoint_goal_loss(batch)
+        return loss
+
+    def keypoint_goal_loss(self, batch: Mapping[str, torch.Tensor]) -> torch.Tensor:
+        """Mean squared planar distance (m^2) between the encoder's first keypoint in the
+        current cloud and the stance goal (command entries 16-17) of the window's current
+        step in the current pelvis frame. Why (beyond the paper): the demos' own stance
+        commands say where each scene wants the robot to stand; tying an equivariant point to
+        that place gives the walk an input that moves with the scene, where the diffusion loss
+        alone learned it from 25 demos and not from 10 (docs/results/task1-long-keypoints)."""
+        keypoint = self.encoder.keypoints(batch["point_cloud"][:, -1])[:, 0, :2]
+        now = self.config.n_obs_steps - 1
+        goal = goal_to_pelvis(batch["action"][:, now : now + 1], batch["state"])
+        return F.mse_loss(keypoint, goal[:, 0, Command.BASE_GOAL][:, :2].to(keypoint.dtype))
 
     # ---------------------------------------------------------------- inference paths
     def set_inference(self, precision: str = "fp32", compile: bool = False) -> str:

@@ -240,6 +240,11 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
             f"policy.goal_frame={policy_cfg.goal_frame!r} re-frames a stance task's pelvis "
             f"goal (command entries 16-18); {ds.task}'s commands hold none"
         )
+    if policy_cfg.keypoint_goal_weight and base_command != "stance":
+        raise TrainConfigError(
+            f"policy.keypoint_goal_weight ties a keypoint to a stance task's pelvis goal "
+            f"(command entries 16-18); {ds.task}'s commands hold none"
+        )
     if policy_cfg.goal_frame == "subtask" and not TASK_SPECS[ds.task].world_goal_subtasks:
         raise TrainConfigError(
             f"policy.goal_frame='subtask' keeps the goal in the world in the task's "
