@@ -474,6 +474,13 @@ def test_the_keypoint_goal_loss_reads_the_goal_from_the_pelvis_and_teaches_the_k
     keypoint = planner.encoder.keypoints(batch["point_cloud"][:, -1])[:, 0, :2]
     expected = ((keypoint - torch.tensor([1.0, 0.0])) ** 2).mean()
     torch.testing.assert_close(planner.keypoint_goal_loss(batch), expected, atol=1e-5, rtol=1e-5)
+    # windows whose current step carries to the bin (world_goal flag 1) do not count
+    flagged = dict(batch, world_goal=torch.zeros(4, 8))
+    flagged["world_goal"][2:, 1] = 1.0
+    flagged["action"] = batch["action"].clone()
+    flagged["action"][2:, :, Command.BASE_GOAL] = 50.0
+    expected = ((keypoint[:2] - torch.tensor([1.0, 0.0])) ** 2).mean()
+    torch.testing.assert_close(planner.keypoint_goal_loss(flagged), expected, atol=1e-5, rtol=1e-5)
 
     opt = torch.optim.Adam(planner.encoder.parameters(), lr=3e-3)
     test, box_y = _shelf_scenes(np.random.default_rng(1), 64)

@@ -257,3 +257,34 @@ def test_auto_precision_is_resolved_recorded_and_kept_on_resume(dataset, tmp_pat
         train(config(dataset, run, epochs=1, precision="auto"), resume=True, progress=False)
     monkeypatch.setattr(machine, "has_cpu_flag", lambda flag: flag == "amx_bf16")
     assert train(config(dataset, run, epochs=1, precision="auto"), resume=True) == run
+
+
+def test_the_keypoint_goal_loss_trains_on_stance_goals_with_the_world_flags(tmp_path, monkeypatch):
+    """keypoint_goal_weight: the batches reach the auxiliary loss with each window's
+    world-goal flags (so the carry's steps can be left out); a task without a stance goal
+    refuses the option before anything is written."""
+    commands = make_shapes_dataset(tmp_path / "c.zarr", n_episodes=8, action_dim=COMMAND_DIM)
+    kw = dict(encoder="equivdp3_keypoints", policy_overrides={**TINY, "keypoint_goal_weight": 1.0})
+    with pytest.raises(TrainConfigError, match="keypoint_goal_weight"):
+        train(config(commands, tmp_path / "a", **kw))
+    assert not (tmp_path / "a").exists()
+    seen = []
+    original = DP3Planner.keypoint_goal_loss
+
+    def spy(self, batch):
+        seen.append(batch["world_goal"][:, self.config.n_obs_steps - 1].clone())
+        return original(self, batch)
+
+    monkeypatch.setattr(DP3Planner, "keypoint_goal_loss", spy)
+    goals = make_shapes_dataset(  # long enough for windows whose current step is the carry
+        tmp_path / "g.zarr",
+        n_episodes=8,
+        length=40,
+        action_dim=COMMAND_DIM,
+        state_dim=STATE_DIM,
+        task="loco_manip_stance",
+    )
+    run = train(config(goals, tmp_path / "run", epochs=1, **kw))
+    assert DP3Planner.from_pretrained(run / "policy").config.keypoint_goal_weight == 1.0
+    flags = torch.cat(seen)
+    assert 0.0 < float(flags.mean()) < 1.0  # walks and carries both among the windows

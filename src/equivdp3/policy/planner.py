@@ -332,14 +332,23 @@ class DP3Planner(nn.Module):
     def keypoint_goal_loss(self, batch: Mapping[str, torch.Tensor]) -> torch.Tensor:
         """Mean squared planar distance (m^2) between the encoder's first keypoint in the
         current cloud and the stance goal (command entries 16-17) of the window's current
-        step in the current pelvis frame. Why (beyond the paper): the demos' own stance
-        commands say where each scene wants the robot to stand; tying an equivariant point to
-        that place gives the walk an input that moves with the scene, where the diffusion loss
-        alone learned it from 25 demos and not from 10 (docs/results/task1-long-keypoints)."""
+        step in the current pelvis frame, over the windows whose current step is not in a
+        world-goal subtask (the batch's ``world_goal`` flags, where it has them: the carry to
+        the bin and the place, whose goal the cloud need not show). Why (beyond the paper):
+        the demos' own stance commands say where each scene wants the robot to stand; tying
+        an equivariant point to that place gives the walk an input that moves with the scene,
+        where the diffusion loss alone learned it from 25 demos and not from 10
+        (docs/results/task1-long-keypoints). Measured without the flags, on every step, the
+        carry's far goals dominated it and the keypoint learned no phase
+        (docs/results/task1-long-kpgoal)."""
         keypoint = self.encoder.keypoints(batch["point_cloud"][:, -1])[:, 0, :2]
         now = self.config.n_obs_steps - 1
         goal = goal_to_pelvis(batch["action"][:, now : now + 1], batch["state"])
-        return F.mse_loss(keypoint, goal[:, 0, Command.BASE_GOAL][:, :2].to(keypoint.dtype))
+        error = (keypoint - goal[:, 0, Command.BASE_GOAL][:, :2].to(keypoint.dtype)) ** 2
+        if "world_goal" not in batch:
+            return error.mean()
+        relative = (batch["world_goal"][:, now] < 0.5).to(error.dtype)[:, None]
+        return (error * relative).sum() / (2 * relative.sum()).clamp_min(1.0)
 
     # ---------------------------------------------------------------- inference paths
     def set_inference(self, precision: str = "fp32", compile: bool = False) -> str:

@@ -195,9 +195,9 @@ def ema_weights(ema, model):
 
 def _load(ds, episodes, policy_cfg) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """The episodes' arrays, with each step's ``world_goal`` flag for ``goal_frame="subtask"``
-    (1 in the task's ``world_goal_subtasks``)."""
+    and ``keypoint_goal_weight`` (1 in the task's ``world_goal_subtasks``)."""
     arrays, ends = ds.load(episodes)
-    if policy_cfg.goal_frame == "subtask":
+    if policy_cfg.goal_frame == "subtask" or policy_cfg.keypoint_goal_weight:
         world = TASK_SPECS[ds.task].world_goal_subtasks
         arrays["world_goal"] = np.concatenate(
             [np.isin(ds.step_subtasks(i), world) for i in episodes]
