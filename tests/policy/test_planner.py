@@ -451,7 +451,7 @@ def _shelf_scenes(rng, n):
 def test_the_keypoint_goal_loss_reads_the_goal_from_the_pelvis_and_teaches_the_keypoint():
     """The auxiliary loss compares the first keypoint with the current step's stance goal in
     the current pelvis frame, and optimising it alone moves that keypoint onto the goal as
-    the box moves (docs/learning.md, "A keypoint told where to stand")."""
+    the box moves (docs/learning.md, "a keypoint told where to stand")."""
     from equivdp3.spec import Command, State
 
     with pytest.raises(PolicyConfigError, match="keypoint_goal_weight"):

@@ -336,10 +336,10 @@ class DP3Planner(nn.Module):
         world-goal subtask (the batch's ``world_goal`` flags, where it has them: the carry to
         the bin and the place, whose goal the cloud need not show). Why (beyond the paper):
         the demos' own stance commands say where each scene wants the robot to stand; tying
-        an equivariant point to that place gives the walk an input that moves with the scene,
-        where the diffusion loss alone learned it from 25 demos and not from 10
-        (docs/results/task1-long-keypoints). Measured without the flags, on every step, the
-        carry's far goals dominated it and the keypoint learned no phase
+        an equivariant point to that place would give the walk an input that moves with the
+        scene, which the diffusion loss alone learned from 25 demos and not from 10
+        (docs/results/task1-long-keypoints). Measured at budget 10 it does not: the keypoint
+        stays further from the goal than a constant point, with the flags or without
         (docs/results/task1-long-kpgoal)."""
         keypoint = self.encoder.keypoints(batch["point_cloud"][:, -1])[:, 0, :2]
         now = self.config.n_obs_steps - 1
