@@ -157,8 +157,14 @@ CONDITIONS = ("id", "ood", "camera")
 PRECISIONS = ("fp32", "bf16", "int8", "auto")
 # beyond the paper: ``equivdp3_chiral``, EquivDP3 that tells a scene from its mirror image;
 # ``equivdp3_centroid``, EquivDP3 given the cloud's centroid beside its invariant latent;
-# ``equivdp3_keypoints``, EquivDP3 given 4 learned SIM(3)-equivariant points beside it
-BEYOND_PAPER_ENCODERS = ("equivdp3_chiral", "equivdp3_centroid", "equivdp3_keypoints")
+# ``equivdp3_keypoints``, EquivDP3 given 4 learned SIM(3)-equivariant points beside it;
+# ``equivdp3_attention``, the same points read off the cloud by invariant attention
+BEYOND_PAPER_ENCODERS = (
+    "equivdp3_chiral",
+    "equivdp3_centroid",
+    "equivdp3_keypoints",
+    "equivdp3_attention",
+)
 SIGHTED_ENCODERS = ("equivdp3", *BEYOND_PAPER_ENCODERS, "pointnet", "pointnet_aug", "dgcnn", "pct")
 PAPER_SIGHTED_ENCODERS = tuple(e for e in SIGHTED_ENCODERS if e not in BEYOND_PAPER_ENCODERS)
 # controls whose latent does not depend on the cloud: ``blind`` is the paper's (EquivDP3's

@@ -231,11 +231,15 @@ def test_equivdp3_centroid_sees_where_the_scene_lies_and_nothing_else_new(clouds
     assert gap.min() > 1e-2, gap
 
 
-def test_equivdp3_keypoints_move_exactly_with_the_cloud(clouds):
+@pytest.mark.parametrize(
+    "name, learned",
+    [("equivdp3_keypoints", "to_keypoints"), ("equivdp3_attention", "point_scores")],
+)
+def test_equivdp3_keypoints_move_exactly_with_the_cloud(name, learned, clouds):
     """The keypoints are SIM(3)-equivariant: under P -> s P R^T + t each point maps to
     s p R^T + t (float64 evaluation, so to round-off), and they are learned (the planner's
     loss reaches their weights); the latent that reads them sees a translation."""
-    enc = seeded_encoder("equivdp3_keypoints", 0).eval()
+    enc = seeded_encoder(name, 0).eval()
     rot = random_rotations(len(clouds), generator=torch.Generator().manual_seed(1))
     shift = torch.tensor([0.3, -0.2, 0.5])
     moved = 1.7 * clouds @ rot.transpose(1, 2) + shift
@@ -248,7 +252,7 @@ def test_equivdp3_keypoints_move_exactly_with_the_cloud(clouds):
     assert gap.min() > 1e-2, gap
     enc.train()
     enc(clouds).square().sum().backward()
-    assert enc.to_keypoints.weight.grad.abs().sum() > 0
+    assert sum(p.grad.abs().sum() for p in getattr(enc, learned).parameters()) > 0
     with pytest.raises(ValueError, match="no keypoints"):
         seeded_encoder("equivdp3", 0).keypoints(clouds)
 
@@ -260,6 +264,7 @@ def test_equivdp3_keypoints_move_exactly_with_the_cloud(clouds):
         "equivdp3_chiral",
         "equivdp3_centroid",
         "equivdp3_keypoints",
+        "equivdp3_attention",
         "pointnet",
         "pointnet_aug",
     ],
@@ -289,3 +294,17 @@ def test_winners_backward_gives_the_plain_values_and_gradients(name, clouds):
     torch.testing.assert_close(latents[0], latents[1], rtol=1e-5, atol=1e-6)
     for k, g in grads[1].items():
         assert (grads[0][k] - g).norm() <= 1e-4 * g.norm() + 1e-9, k
+
+
+def test_attention_keypoints_sit_on_the_points_they_weigh(clouds):
+    """An attention keypoint is a convex combination of the cloud's points: inside its
+    bounding box, and the cloud's mean when every point scores the same."""
+    enc = seeded_encoder("equivdp3_attention", 0).eval()
+    with torch.no_grad():
+        k = enc.keypoints(clouds)
+        low, high = clouds.amin(dim=1, keepdim=True), clouds.amax(dim=1, keepdim=True)
+        assert bool(((k >= low - 1e-6) & (k <= high + 1e-6)).all())
+        last = enc.point_scores[-1]
+        last.weight.zero_()
+        last.bias.zero_()
+        torch.testing.assert_close(enc.keypoints(clouds), clouds.mean(1, keepdim=True).expand_as(k))

@@ -35,6 +35,7 @@ COLORS: dict[str, str] = {
     "equivdp3_chiral": "#0b5e5e",  # a darker teal
     "equivdp3_centroid": "#5fd3d3",  # a lighter teal
     "equivdp3_keypoints": "#2c7fb8",  # a blue teal
+    "equivdp3_attention": "#253494",  # a dark blue
     "pointnet": "#d95f02",
     "pointnet_aug": "#7570b3",
     "dgcnn": "#e7298a",

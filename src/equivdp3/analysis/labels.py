@@ -32,6 +32,7 @@ ENCODER_LABELS: dict[str, str] = {
     "equivdp3_chiral": "EquivDP3, chiral",
     "equivdp3_centroid": "EquivDP3 + centroid",
     "equivdp3_keypoints": "EquivDP3 + keypoints",
+    "equivdp3_attention": "EquivDP3 + attention keypoints",
     "pointnet": "PointNet",
     "pointnet_aug": "PointNet+Aug",
     "dgcnn": "DGCNN",

@@ -10,6 +10,7 @@ from equivdp3.encoders.registry import register
 from equivdp3.encoders.vn import VNBlock, VNLinear, VNStdFeature, sq_norm, vn_max_pool
 
 LIFTS = ("covariance", "none")
+KEYPOINT_READS = ("pooled", "attention")
 EVAL_PRECISIONS = ("float64", "module")
 SCREEN_TOL = 1e-4  # relative margin of the float32 screen in float64 evaluation (pool_contenders)
 
@@ -89,7 +90,16 @@ class EquivDP3Encoder(PointCloudEncoder):
     box along a long shelf) lies relative to the sensor, because the direction from the
     centroid to it is what the invariant scalars drop; learned equivariant points can carry
     that offset in the cloud's own frame while the descriptor stays the invariant one. The
-    latent keeps permutation invariance only."""
+    latent keeps permutation invariance only.
+
+    ``keypoint_read="attention"`` reads each keypoint off the cloud's own points instead:
+    p_k = mean + sum_i w_ik (x_i - mean), with w_k a softmax over the points of a small MLP's
+    score of each point's canonical coordinates E^T (x_i - mean) / (|E| rms), E the
+    StdFeature frame and rms the cloud's radius. The coordinates are invariant, so the
+    weights are, and p_k moves exactly with the cloud, as above. Why: a pooled keypoint is a
+    linear map of max-pooled feature vectors and need not lie near anything in the scene (on
+    loco_manip_long its walk goal stayed a median 10.6 cm off); a weighted mean of the
+    points can sit on a part of the scene (the box), which is where a stance is read from."""
 
     latent_dim = 128
     invariances = ("permutation", "rotation", "translation", "scale")
@@ -110,6 +120,8 @@ class EquivDP3Encoder(PointCloudEncoder):
         winners_backward: bool = True,
         centroid: bool = False,
         keypoints: int = 0,
+        keypoint_read: str = "pooled",
+        attention_width: int = 64,
     ):
         super().__init__()
         if lift not in LIFTS:
@@ -129,6 +141,11 @@ class EquivDP3Encoder(PointCloudEncoder):
         if keypoints < 0:
             raise ValueError(f"keypoints must be >= 0, got {keypoints}")
         self.num_keypoints = keypoints
+        if keypoint_read not in KEYPOINT_READS:
+            raise ValueError(
+                f"keypoint_read must be one of {KEYPOINT_READS}, got {keypoint_read!r}"
+            )
+        self.keypoint_read = keypoint_read
         if centroid or keypoints:
             self.invariances = ("permutation",)
         elif not layernorm:
@@ -146,7 +163,18 @@ class EquivDP3Encoder(PointCloudEncoder):
         self.std_feature = VNStdFeature(c_in, frame_widths, chiral=chiral, **gate_cfg)
         d_inv = self.std_feature.out_features
         self.norm_in = nn.LayerNorm(d_inv, eps=ln_eps) if layernorm else nn.Identity()
-        self.to_keypoints = VNLinear(c_in, keypoints) if keypoints else None
+        self.to_keypoints = None
+        self.point_scores = None
+        if keypoints and keypoint_read == "pooled":
+            self.to_keypoints = VNLinear(c_in, keypoints)
+        elif keypoints:
+            self.point_scores = nn.Sequential(
+                nn.Linear(3, attention_width),
+                nn.GELU(),
+                nn.Linear(attention_width, attention_width),
+                nn.GELU(),
+                nn.Linear(attention_width, keypoints),
+            )
         located = (3 if centroid else 0) + 3 * keypoints
         self.proj = nn.Linear(d_inv + located, latent_dim)
         self.norm_out = nn.LayerNorm(latent_dim) if layernorm else nn.Identity()
@@ -155,7 +183,7 @@ class EquivDP3Encoder(PointCloudEncoder):
         inv, mean, pooled = self._vn(points)
         located = [mean] if self.centroid else []
         if self.num_keypoints:
-            located.append(self._keypoints(mean, pooled).flatten(1))
+            located.append(self._keypoints(points, mean, pooled).flatten(1))
         features = self.norm_in(inv.to(points.dtype))
         if located:
             features = torch.cat([features, *(x.to(points.dtype) for x in located)], dim=-1)
@@ -167,7 +195,7 @@ class EquivDP3Encoder(PointCloudEncoder):
         if not self.num_keypoints:
             raise ValueError("this encoder has no keypoints (keypoints=0)")
         _, mean, pooled = self._vn(points)
-        return self._keypoints(mean, pooled).transpose(1, 2).to(points.dtype)
+        return self._keypoints(points, mean, pooled).transpose(1, 2).to(points.dtype)
 
     def _vn(self, points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """The invariant descriptor (B, 3C), the cloud's mean (B, 3) and the pooled
@@ -185,9 +213,20 @@ class EquivDP3Encoder(PointCloudEncoder):
         pooled = self._pooled(v)
         return self.std_feature(pooled), mean[:, 0], pooled  # invariant, degree 2
 
-    def _keypoints(self, mean: torch.Tensor, pooled: torch.Tensor) -> torch.Tensor:
-        """mean + u_k for the K equivariant vectors u_k = VN-Linear(pooled): (B, 3, K)."""
-        return mean[:, :, None] + self.to_keypoints(pooled)
+    def _keypoints(
+        self, points: torch.Tensor, mean: torch.Tensor, pooled: torch.Tensor
+    ) -> torch.Tensor:
+        """mean + u_k, u_k = VN-Linear(pooled) or the attention-weighted mean of the centred
+        points (``keypoint_read``): (B, 3, K), in the evaluation dtype."""
+        if self.to_keypoints is not None:
+            return mean[:, :, None] + self.to_keypoints(pooled)
+        centred = points.to(mean.dtype) - mean[:, None]  # (B, N, 3)
+        frame = self.std_feature.frame(pooled)  # (B, 3, 3), equivariant, degree 1
+        rms = centred.square().sum(-1).mean(-1).sqrt()  # (B,), degree 1
+        size = frame.flatten(1).norm(dim=1) * rms
+        canonical = torch.matmul(centred, frame) / size.clamp_min(1e-12)[:, None, None]
+        weights = self.point_scores(canonical.to(points.dtype)).softmax(dim=1)  # (B, N, K)
+        return mean[:, :, None] + torch.matmul(centred.transpose(1, 2), weights.to(mean.dtype))
 
     def _pooled(self, v: torch.Tensor) -> torch.Tensor:
         """The VN blocks and the per-channel max-pool: (B, N, 3, c_in) -> (B, 3, C)."""
@@ -236,6 +275,16 @@ class CentroidEquivDP3Encoder(EquivDP3Encoder):
 
     def __init__(self, **cfg):
         super().__init__(**{"centroid": True, **cfg})
+
+
+@register("equivdp3_attention")
+class AttentionEquivDP3Encoder(EquivDP3Encoder):
+    """EquivDP3 with 4 equivariant keypoints read off its own points by invariant attention
+    (``keypoints=4, keypoint_read="attention"``), beyond the paper: where a part of the scene
+    lies relative to the sensor, as a weighted mean of the points that show it."""
+
+    def __init__(self, **cfg):
+        super().__init__(**{"keypoints": 4, "keypoint_read": "attention", **cfg})
 
 
 @register("equivdp3_keypoints")

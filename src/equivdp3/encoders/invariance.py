@@ -41,6 +41,7 @@ ALL_ROWS: tuple[tuple[str, str, dict], ...] = (
     ("EquivDP3, chiral", "equivdp3_chiral", {}),
     ("EquivDP3 + centroid", "equivdp3_centroid", {}),
     ("EquivDP3 + keypoints", "equivdp3_keypoints", {}),
+    ("EquivDP3 + attention keypoints", "equivdp3_attention", {}),
     DEFAULT_ROWS[3],
 )
 
@@ -49,6 +50,7 @@ PAPER_PARAMETERS = {
     "equivdp3_chiral": PAPER_ENCODER_PARAMETERS["equivdp3"],  # one frame vector fewer to learn
     "equivdp3_centroid": PAPER_ENCODER_PARAMETERS["equivdp3"],  # 3 x 128 more weights
     "equivdp3_keypoints": PAPER_ENCODER_PARAMETERS["equivdp3"],  # 4 x 128 + 12 x 128 more
+    "equivdp3_attention": PAPER_ENCODER_PARAMETERS["equivdp3"],  # a 3-64-64-4 MLP more
     "blind": PAPER_ENCODER_PARAMETERS["equivdp3"],  # the paper's blind keeps EquivDP3's encoder
     "proprio": 0,
 }
