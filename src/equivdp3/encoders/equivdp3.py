@@ -99,7 +99,9 @@ class EquivDP3Encoder(PointCloudEncoder):
     weights are, and p_k moves exactly with the cloud, as above. Why: a pooled keypoint is a
     linear map of max-pooled feature vectors and need not lie near anything in the scene (on
     loco_manip_long its walk goal stayed a median 10.6 cm off); a weighted mean of the
-    points can sit on a part of the scene (the box), which is where a stance is read from."""
+    points lies on the scene. Measured there at budget 10 (docs/results/task1-long-attention)
+    it walks and places far better than the pooled read-out, with its keypoints together on
+    the shelf rather than on the box. ``attention_width``: the score MLP's hidden width."""
 
     latent_dim = 128
     invariances = ("permutation", "rotation", "translation", "scale")
