@@ -172,8 +172,8 @@ class DP3Planner(nn.Module):
         )
         if config.keypoint_goal_weight and not getattr(self.encoder, "num_keypoints", 0):
             raise PolicyConfigError(
-                f"keypoint_goal_weight needs an encoder with keypoints (equivdp3_keypoints); "
-                f"{config.encoder} has none"
+                "keypoint_goal_weight needs an encoder with keypoints (equivdp3_keypoints, "
+                f"equivdp3_attention); {config.encoder} has none"
             )
         self.action_normalizer = MinMaxNormalizer(config.planned_dim)
         self.state_normalizer = MinMaxNormalizer(
