@@ -16,7 +16,10 @@ from equivdp3.io import read_jsonl
 from points import fault_seeds, kill_signal, run_file_limited
 
 TIMING = ("chunk_latency_ms", "stalls")
-EPISODES, MAX_STEPS = 6, 32  # enough episodes that a kill after the first record lands mid-run
+# enough episodes that a kill after the first record lands mid-run: the log is written in
+# episode order, so while one worker is still on episode 0 (its start can lag the other's by
+# seconds) the other's finished episodes wait in a buffer and then land at once (6 did)
+EPISODES, MAX_STEPS = 16, 32
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +71,8 @@ def test_kill_resume_matches_uninterrupted_and_foreign_logs_are_refused(policies
     assert ref_info["aggregated"]["n_episodes"] == EPISODES
     video = tmp_path / "ref" / "videos" / "episode_0000.mp4"
     assert ref_info["video_paths"] == [str(video)] and video.stat().st_size > 1000
-    assert all(len(r["chunk_latency_ms"]) == MAX_STEPS // 8 for r in ref)
+    assert all(len(r["chunk_latency_ms"]) == -(-r["length"] // 8) for r in ref)  # one per chunk
+    assert max(r["length"] for r in ref) == MAX_STEPS
 
     # a real two-worker evaluation process killed once some records exist
     out = tmp_path / "killed"
