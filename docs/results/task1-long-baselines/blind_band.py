@@ -57,7 +57,7 @@ def episode(env, dy: float, seed: int) -> bool:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=10, help="episodes per offset (seeds 0..N-1)")
-    ap.add_argument("--max-offset", type=float, default=0.20)
+    ap.add_argument("--max-offset", type=float, default=0.30)
     ap.add_argument("--step", type=float, default=0.05)
     args = ap.parse_args()
     env = sim.make("loco_manip_long", condition="id")
