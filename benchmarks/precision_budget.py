@@ -136,7 +136,7 @@ def main() -> None:
             from equivdp3.io import atomic_write_json
             from equivdp3.stamp import benchmark_record
 
-            record = benchmark_record({"task": args.task, "rows": rows}, threads=1)
+            record = benchmark_record({"task": args.task, "rows": rows}, task=args.task, threads=1)
             atomic_write_json(args.json, record)
 
 

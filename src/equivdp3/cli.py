@@ -339,7 +339,7 @@ def expert_rate_cmd(
             f"equivdp3 expert-rate --task {task} --condition {condition} --episodes {episodes} "
             f"--seed {seed} --ik {ik} --json {shlex.quote(str(json_out))}"
         )
-        atomic_write_json(json_out, benchmark_record(result.to_dict(), command))
+        atomic_write_json(json_out, benchmark_record(result.to_dict(), command, task=task))
 
 
 @app.command("record")

@@ -2,20 +2,24 @@
 
 ``code``: the package version, and where it runs from a git checkout the commit and whether
 the package sources differ from it (``dirty``). ``sim``: a hash of the simulation and task
-definitions (the code of ``sim/``, ``robot/``, ``experts/``, ``geometry.py`` and ``spec.py``;
-the robot model and the locomotion policy are pinned by the ``holosoma`` package versions),
-so results of two simulation versions are never mixed unnoticed. The hash reads the code's
+definitions (the code of ``sim/``, ``robot/``, ``experts/``, ``perception/``, ``geometry.py``
+and ``spec.py``; the robot model and the locomotion policy are pinned by the ``holosoma``
+package versions), so results of two simulation versions are never mixed unnoticed. The hash reads the code's
 tokens, not its text: comments, docstrings and blank lines, and the names in ``spec.py`` that
 no simulation reads (``NOT_SIMULATION``: encoders, inference paths), leave it as it was, so
-a new encoder or a reworded docstring does not part results of one simulation. ``machine``:
-CPU model and the flags that pick fast paths; ``packages``: versions of the libraries whose
-numerics the results depend on.
+a new encoder or a reworded docstring does not part results of one simulation. A result of
+one task carries that task's hash (``sim_task``): the shared simulation code, the task's own
+environment and expert modules and its ``TASK_SPECS`` entry, without the other tasks' modules
+and entries, so a new task variant in a module of its own leaves every other task's results
+current. ``machine``: CPU model and the flags that pick fast paths; ``packages``: versions of
+the libraries whose numerics the results depend on.
 """
 
 from __future__ import annotations
 
 import ast
 import hashlib
+import importlib.util
 import io
 import os
 import shlex
@@ -31,7 +35,8 @@ from equivdp3 import __version__
 from equivdp3.machine import cpu_info
 
 PACKAGE = Path(__file__).resolve().parent
-SIM_DEFINITION = ("sim", "robot", "experts", "geometry.py", "spec.py")
+# perception/: the simulated camera's crop, sampling and depth noise
+SIM_DEFINITION = ("sim", "robot", "experts", "perception", "geometry.py", "spec.py")
 # spec.py's module-level names that the simulation, the tasks and the experts never read
 NOT_SIMULATION = (
     "PRECISIONS",
@@ -83,25 +88,85 @@ def code() -> dict[str, Any]:
 
 
 @cache
-def sim_hash() -> str:
-    return definition_hash(PACKAGE)
+def sim_hash(task: str | None = None) -> str:
+    return definition_hash(PACKAGE, task)
 
 
-def definition_hash(package: Path) -> str:
-    """The simulation hash of the package sources under ``package`` (for this checkout:
-    ``sim_hash``; scripts/sim_versions.py applies it to the sources of other commits)."""
-    h = hashlib.sha256()
+def definition_hash(package: Path, task: str | None = None) -> str:
+    """The simulation hash of the package sources under ``package``: of the whole simulation,
+    or of what ``task`` runs (module doc). For this checkout: ``sim_hash``; scripts/
+    sim_versions.py applies it to the sources of other commits."""
     paths = [package / name for name in SIM_DEFINITION]
-    files = sorted(q for p in paths for q in ([p] if p.is_file() else p.rglob("*.py")))
-    for path in files:
+    files = {
+        q.relative_to(package).as_posix()
+        for p in paths
+        for q in ([p] if p.is_file() else p.rglob("*.py"))
+    }
+    others: set[str] = set()
+    other_entries: tuple[str, ...] = ()
+    if task is not None:
+        modules = task_modules(package / "spec.py")
+        if task not in modules:
+            raise KeyError(f"{package / 'spec.py'} registers no task {task!r}")
+        own = _imported_closure(package, modules[task])
+        others = set().union(*(m for name, m in modules.items() if name != task)) - own
+        other_entries = tuple(name for name in modules if name != task)
+    h = hashlib.sha256()
+    for path in (package / rel for rel in sorted(files - others)):
+        entries = other_entries if path == package / "spec.py" else ()
         h.update(str(path.relative_to(package)).encode())
-        h.update(definition_tokens(path.read_text(encoding="utf-8"), NOT_SIMULATION))
+        h.update(definition_tokens(path.read_text(encoding="utf-8"), NOT_SIMULATION, entries))
     return "sha256:" + h.hexdigest()[:16]
 
 
-def definition_tokens(source: str, skip_names: tuple[str, ...] = ()) -> bytes:
+def task_modules(spec_file: Path) -> dict[str, set[str]]:
+    """{task: the package files of its environment and expert}, from the ``TASK_SPECS`` of
+    that ``spec.py`` (loaded on its own: it is the bottom layer and imports only numpy).
+    Empty where that ``spec.py`` predates ``TASK_SPECS``."""
+    name = f"_equivdp3_spec_{hashlib.sha256(str(spec_file).encode()).hexdigest()[:12]}"
+    loader_spec = importlib.util.spec_from_file_location(name, spec_file)
+    module = importlib.util.module_from_spec(loader_spec)
+    sys.modules[name] = module  # dataclasses look their module up while the class is made
+    try:
+        loader_spec.loader.exec_module(module)
+    finally:
+        del sys.modules[name]
+    out = {}
+    for task, entry in getattr(module, "TASK_SPECS", {}).items():
+        targets = (getattr(entry, "env", None), getattr(entry, "expert", None))
+        out[task] = {_module_file(t.split(":")[0]) for t in targets if t}
+    return out
+
+
+def _imported_closure(package: Path, files: set[str]) -> set[str]:
+    """``files`` and the package files they import, directly or not (imports inside
+    functions count: the package imports lazily)."""
+    seen, todo = set(), list(files)
+    while todo:
+        rel = todo.pop()
+        if rel in seen or not (package / rel).is_file():
+            continue
+        seen.add(rel)
+        for node in ast.walk(ast.parse((package / rel).read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("equivdp3"):
+                todo.append(_module_file(node.module))
+                todo += [_module_file(f"{node.module}.{a.name}") for a in node.names]
+            elif isinstance(node, ast.Import):
+                todo += [_module_file(a.name) for a in node.names if a.name.startswith("equivdp3")]
+    return seen
+
+
+def _module_file(dotted: str) -> str:
+    """``equivdp3.sim.tasks.loco_manip`` -> ``sim/tasks/loco_manip.py``."""
+    return "/".join(dotted.split(".")[1:]) + ".py"
+
+
+def definition_tokens(
+    source: str, skip_names: tuple[str, ...] = (), skip_entries: tuple[str, ...] = ()
+) -> bytes:
     """The tokens of a module that decide what it does, one per line: no comments, blank
-    lines or docstrings, and no module-level assignment to a name in ``skip_names``. Tokens,
+    lines or docstrings, no module-level assignment to a name in ``skip_names``, and no call
+    whose first argument is a string in ``skip_entries`` (other tasks' TaskSpec entries). Tokens,
     not an AST dump, because ``ast.dump`` changes between Python versions; an f-string is
     one token, its source text, as Python 3.11 reads it (3.12 splits it into parts)."""
     tree = ast.parse(source)
@@ -118,6 +183,10 @@ def definition_tokens(source: str, skip_names: tuple[str, ...] = ()) -> bytes:
             isinstance(t, ast.Name) and t.id in skip_names for t in targets
         ):
             dropped.append(node)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call) and node.args and isinstance(node.args[0], ast.Constant):
+            if node.args[0].value in skip_entries:
+                dropped.append(node)
     spans = [((n.lineno, n.col_offset), (n.end_lineno, n.end_col_offset)) for n in dropped]
     lines = source.splitlines(keepends=True)
     kept, after_dropped, fstring_depth, fstring_start = [], False, 0, None
@@ -128,7 +197,7 @@ def definition_tokens(source: str, skip_names: tuple[str, ...] = ()) -> bytes:
         if any(a <= tok.start < b for a, b in spans):
             after_dropped = True
             continue
-        if name == "NEWLINE" and after_dropped:
+        if after_dropped and (name == "NEWLINE" or tok.string == ","):  # its end, or its comma
             after_dropped = False
             continue
         after_dropped = False
@@ -166,12 +235,14 @@ def packages() -> dict[str, str | None]:
     return out
 
 
-def stamp(**run: Any) -> dict[str, Any]:
-    """The stamp, plus what the caller knows of this run (precision, device, threads)."""
+def stamp(task: str | None = None, **run: Any) -> dict[str, Any]:
+    """The stamp, plus what the caller knows of this run (precision, device, threads). With
+    ``task``, ``sim`` is that task's simulation hash and ``sim_task`` says so."""
     info = cpu_info()
     return {
         "code": code(),
-        "sim": sim_hash(),
+        "sim": sim_hash(task),
+        **({"sim_task": task} if task is not None else {}),
         "machine": {"cpu": info["model"], "flags": info["flags"], "cpus": info["cpus"]},
         "packages": packages(),
         **{k: v for k, v in run.items() if v is not None},

@@ -104,3 +104,12 @@ def test_report_prints_the_stamps_and_warns_on_two_simulations(tree, tmp_path):
     section = text.split("## Provenance")[1].split("\n## ")[0]
     assert "2 simulation versions" in section and "sha256:aaaa" in section
     assert "Test CPU (avx2)" in section and "unstamped" in section
+
+
+def test_two_tasks_each_on_its_own_simulation_hash_are_one_simulation(tree, tmp_path):
+    for task, sim in (("pick_place", "sha256:aaaa"), ("pick_place_sides", "sha256:bbbb")):
+        path = tree.add_eval(task, "pointnet", 10, 42, "id", 3, 5)
+        s = {"code": {"commit": "c" * 40}, "sim": sim, "sim_task": task, "machine": {}}
+        (path.parent / "eval_info.json").write_text(json.dumps({"stamp": s}))
+    text = build_report(tree.root, tmp_path / "r", figures=False).read_text()
+    assert "simulation versions" not in text and "sha256:bbbb" in text

@@ -582,11 +582,14 @@ def build_report(
     ``allow_mixed_sim``, which marks them in the Provenance section instead."""
     out = Path(out)
     res = compute_results(collect_runs(runs, strict=strict), match_tolerance)
-    versions = _sim_versions(res)
-    if len(versions) > 1 and not allow_mixed_sim:
-        listing = "; ".join(f"{v}: {', '.join(sorted(p))}" for v, p in sorted(versions.items()))
+    mixed = _mixed_sim_versions(res)
+    if mixed and not allow_mixed_sim:
+        listing = "; ".join(
+            f"{v}: {', '.join(sorted(p))}" for by_hash in mixed.values() for v, p in by_hash.items()
+        )
+        n = max(len(by_hash) for by_hash in mixed.values())
         raise MixedSimulations(
-            f"{runs} holds evaluations of {len(versions)} simulation versions ({listing}); "
+            f"{runs} holds evaluations of {n} simulation versions of one task ({listing}); "
             "cells from different simulations are not comparable. Report each folder on its "
             "own, re-run the old evaluations, or pass --allow-mixed-sim to mark them instead"
         )
@@ -661,15 +664,17 @@ def _section_failures(res: Results) -> list[str]:
     return lines + [markdown_table([*headers, "unrecorded"], rows)]
 
 
-def _sim_versions(res: Results) -> dict[str, set[str]]:
-    """{simulation hash: the runs whose stamped evaluation logs carry it}."""
-    out: dict[str, set[str]] = {}
+def _mixed_sim_versions(res: Results) -> dict[str, dict[str, set[str]]]:
+    """{task: {simulation hash: the runs whose stamped evaluation logs carry it}} for the
+    tasks whose logs carry more than one hash. Per task, since each task's results carry
+    that task's hash (``stamp.sim_hash``)."""
+    out: dict[str, dict[str, set[str]]] = {}
     for ev in res.collection.evaluations:
         for s in ev.stamps:
             if s is not None:
                 run = f"{ev.run.task}/{ev.run.encoder}/n{ev.run.n_demo}"
-                out.setdefault(s.get("sim", "?"), set()).add(run)
-    return out
+                out.setdefault(ev.run.task, {}).setdefault(s.get("sim", "?"), set()).add(run)
+    return {task: by_hash for task, by_hash in out.items() if len(by_hash) > 1}
 
 
 def _section_provenance(res: Results) -> list[str]:
@@ -693,11 +698,10 @@ def _section_provenance(res: Results) -> list[str]:
                 )
             groups[key] = groups.get(key, 0) + 1
     lines = ["## Provenance", ""]
-    sims = set(_sim_versions(res))
-    if len(sims) > 1:
+    for task, by_hash in sorted(_mixed_sim_versions(res).items()):
         lines += [
-            f"**Warning: these results come from {len(sims)} simulation versions** "
-            f"({', '.join(sorted(sims))}); compare cells across them with care.",
+            f"**Warning: the {task} results come from {len(by_hash)} simulation versions** "
+            f"({', '.join(sorted(by_hash))}); compare cells across them with care.",
             "",
         ]
     rows = [[*k, str(n)] for k, n in sorted(groups.items())]

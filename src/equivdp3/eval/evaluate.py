@@ -44,7 +44,9 @@ def _header(cfg: EvalConfig, target: Target, ident: LogIdentity) -> dict[str, An
         "precision": ident.precision,
         "device": ident.device,
         "probe": ident.probe,
-        "stamp": stamp(precision=ident.precision, device=ident.device, threads=_threads()),
+        "stamp": stamp(
+            target.task, precision=ident.precision, device=ident.device, threads=_threads()
+        ),
         "seed_schedule": "numpy SeedSequence(seed, spawn_key=(episode,)): words (scene, planner)",
     }
 

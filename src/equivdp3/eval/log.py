@@ -5,7 +5,7 @@ kill the file holds complete records only (a torn last line is dropped and repai
 next append). On resume every record must belong to this evaluation: the same policy_id,
 task and condition, and the scene seed the seed schedule gives its episode index; anything
 else is refused rather than mixed in, and so is a log written by another simulation version
-(``stamp.sim_hash``, kept in ``log_spec.json``). Episodes already present are not run again, and a
+(the task's ``stamp.sim_hash``, kept in ``log_spec.json``). Episodes already present are not run again, and a
 duplicated episode index is refused, so a resumed log has no lost and no duplicated episodes.
 """
 
@@ -49,10 +49,12 @@ class EpisodeLog:
         spec = self.spec_path
         if spec.exists():
             written = json.loads(spec.read_text())
-            if written.get("sim") not in (None, sim_hash()):
+            # a log of this very code under the whole-simulation hash (written before logs
+            # carried their task's) is of this simulation too
+            if written.get("sim") not in (None, sim_hash(ident.task), sim_hash()):
                 raise RecordMismatch(
                     f"{self.path} was written by another simulation version (sim "
-                    f"{written['sim']}, this code's is {sim_hash()}); episodes of two "
+                    f"{written['sim']}, this code's is {sim_hash(ident.task)}); episodes of two "
                     "simulations would be pooled. Pass another --out, or move the file away."
                 )
             stored = written.get("max_steps")
@@ -106,7 +108,8 @@ class EpisodeLog:
     def append(self, record: EpisodeRecord) -> None:
         if not self.spec_path.exists():
             atomic_write_json(
-                self.spec_path, {"max_steps": self.identity.max_steps, "sim": sim_hash()}
+                self.spec_path,
+                {"max_steps": self.identity.max_steps, "sim": sim_hash(self.identity.task)},
             )
         append_jsonl(self.path, record.to_json())
 

@@ -276,6 +276,7 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
         "policy": policy_cfg.to_dict(),
         "train": train_cfg.to_dict(),
         "stamp": stamp(
+            ds.task,
             device=str(device),
             threads=cfg.num_threads or torch.get_num_threads(),
             precision=precision,
