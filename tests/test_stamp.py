@@ -172,6 +172,8 @@ def test_a_stamp_of_one_task_carries_that_tasks_hash():
     assert s["sim_task"] == "pick_place" and s["sim"] == stamp_mod.sim_hash("pick_place")
     assert stamp_mod.sim_hash("pick_place") != stamp_mod.sim_hash("loco_manip")
     assert "sim_task" not in stamp_mod.stamp() and stamp_mod.stamp()["sim"] == stamp_mod.sim_hash()
+    real_robot = stamp_mod.stamp("my_g1_recordings")  # a dataset of no simulated task
+    assert "sim_task" not in real_robot and real_robot["sim"] == stamp_mod.sim_hash()
 
 
 def test_an_episode_log_under_this_codes_whole_simulation_hash_is_resumed(tmp_path):

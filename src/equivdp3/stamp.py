@@ -33,6 +33,7 @@ from typing import Any
 
 from equivdp3 import __version__
 from equivdp3.machine import cpu_info
+from equivdp3.spec import TASK_SPECS
 
 PACKAGE = Path(__file__).resolve().parent
 # perception/: the simulated camera's crop, sampling and depth noise
@@ -237,7 +238,9 @@ def packages() -> dict[str, str | None]:
 
 def stamp(task: str | None = None, **run: Any) -> dict[str, Any]:
     """The stamp, plus what the caller knows of this run (precision, device, threads). With
-    ``task``, ``sim`` is that task's simulation hash and ``sim_task`` says so."""
+    a simulated ``task``, ``sim`` is that task's simulation hash and ``sim_task`` says so (a
+    dataset of another task, e.g. a real robot's, gets the whole simulation's)."""
+    task = task if task in TASK_SPECS else None
     info = cpu_info()
     return {
         "code": code(),
