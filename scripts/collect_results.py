@@ -6,9 +6,10 @@ Copies, from ``SWEEP_OUT/runs``, each run's configs, split, training log, loss c
 evaluation logs (``episodes.jsonl``, ``eval_info.json``, ``log_spec.json``), unfinished
 evaluations included (a later session resumes them: copy the folder back, re-train, which
 is deterministic, and run the same sweep); leaves out checkpoints, weights and locks. The
-grid file, where given, is copied beside ``runs/``. Refuses when a copied file names
-``SWEEP_OUT`` by its absolute path (run the sweep with ``--out . --data-root .`` from its
-folder, so logs say ``runs/...`` and ``data/...``). Then writes ``report/`` as
+grid file, where given, is copied beside ``runs/``. The sweep's logs name its folder by its
+absolute path; those paths become relative to it (``runs/...``, and ``data/...`` where the
+data root was that folder), and any other absolute path left in a log is refused (a data
+root elsewhere: pass ``--data-root`` inside the sweep folder). Then writes ``report/`` as
 ``equivdp3 report --runs DEST/runs --out DEST/report`` does, which
 tests/analysis/test_committed_reports.py rebuilds.
 """
@@ -16,6 +17,7 @@ tests/analysis/test_committed_reports.py rebuilds.
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
 import sys
 from pathlib import Path
@@ -41,16 +43,28 @@ def collect(sweep_out: Path, dest: Path, grid: Path | None = None) -> list[Path]
         rel = path.relative_to(source)
         if not path.is_file() or path.name not in KEPT or "checkpoints" in rel.parts:
             continue
-        text = path.read_bytes()
-        if str(sweep_out.resolve()).encode() in text:
-            raise SystemExit(f"{path} names {sweep_out.resolve()}: committed logs are relative")
         target = dest / "runs" / rel
         target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(path, target)
+        if path.suffix in (".json", ".jsonl"):
+            text = path.read_text().replace(f"{sweep_out.resolve()}/", "")
+            for line in text.splitlines() if path.suffix == ".jsonl" else [text]:
+                if line.strip() and (found := _absolute_path(json.loads(line))):
+                    raise SystemExit(f"{path} names {found}: committed logs are relative")
+            target.write_text(text)
+        else:
+            shutil.copyfile(path, target)
         copied.append(target)
     if grid is not None:
         shutil.copyfile(grid, dest / grid.name)
     return copied
+
+
+def _absolute_path(value) -> str | None:
+    """The first string in a JSON value that is an absolute path, if any."""
+    if isinstance(value, str):
+        return value if value.startswith("/") and len(value) > 1 else None
+    items = value.values() if isinstance(value, dict) else value if isinstance(value, list) else []
+    return next((p for v in items if (p := _absolute_path(v))), None)
 
 
 def main(argv: list[str]) -> int:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import json
 from pathlib import Path
 
 import pytest
@@ -46,8 +47,13 @@ def test_logs_are_copied_and_weights_checkpoints_and_locks_are_not(tmp_path):
     ]
 
 
-def test_a_log_naming_the_sweep_folder_by_its_absolute_path_is_refused(tmp_path):
+def test_the_sweep_folders_absolute_paths_become_relative_and_others_are_refused(tmp_path):
     run = _sweep(tmp_path / "sweep")
-    (run / "config.json").write_text(f'{{"path": "{(tmp_path / "sweep").resolve()}/data"}}')
-    with pytest.raises(SystemExit, match="committed logs are relative"):
-        _collect()(tmp_path / "sweep", tmp_path / "dest")
+    sweep = (tmp_path / "sweep").resolve()
+    (run / "config.json").write_text(json.dumps({"dataset": f"{sweep}/data/pick_place.zarr"}))
+    _collect()(tmp_path / "sweep", tmp_path / "dest")
+    copied = tmp_path / "dest" / run.relative_to(tmp_path / "sweep") / "config.json"
+    assert json.loads(copied.read_text()) == {"dataset": "data/pick_place.zarr"}
+    (run / "eval" / "id" / "episodes.jsonl").write_text('{"video": "/elsewhere/ep0.mp4"}\n')
+    with pytest.raises(SystemExit, match="names /elsewhere/ep0.mp4"):
+        _collect()(tmp_path / "sweep", tmp_path / "dest2")
