@@ -3,9 +3,8 @@
     .venv/bin/python scripts/collect_results.py SWEEP_OUT docs/results/NAME [--grid GRID]
 
 Copies, from ``SWEEP_OUT/runs``, each run's configs, split, training log, loss curve and
-evaluation logs (``episodes.jsonl``, ``eval_info.json``, ``log_spec.json``), unfinished
-evaluations included (a later session resumes them: copy the folder back, re-train, which
-is deterministic, and run the same sweep); leaves out checkpoints, weights and locks. The
+evaluation logs (``episodes.jsonl``, ``eval_info.json``, ``log_spec.json``), an unfinished
+evaluation as it stands; leaves out checkpoints, weights and locks. The
 grid file, where given, is copied beside ``runs/``. The sweep's logs name its folder by its
 absolute path; those paths become relative to it (``runs/...``, and ``data/...`` where the
 data root was that folder), and any other absolute path left in a log is refused (a data
