@@ -4,10 +4,11 @@
 the package sources differ from it (``dirty``). ``sim``: a hash of the simulation and task
 definitions (the code of ``sim/``, ``robot/``, ``experts/``, ``perception/``, ``geometry.py``
 and ``spec.py``; the robot model and the locomotion policy are pinned by the ``holosoma``
-package versions), so results of two simulation versions are never mixed unnoticed. The hash reads the code's
-tokens, not its text: comments, docstrings and blank lines, and the names in ``spec.py`` that
-no simulation reads (``NOT_SIMULATION``: encoders, inference paths), leave it as it was, so
-a new encoder or a reworded docstring does not part results of one simulation. A result of
+package versions), so results of two simulation versions are never mixed unnoticed. The
+hash reads the code's tokens, not its text: comments, docstrings and blank lines, and the
+names in ``spec.py`` that no simulation reads (``NOT_SIMULATION``: encoders, inference
+paths), leave it as it was, so a new encoder or a reworded docstring does not part results
+of one simulation. A result of
 one task carries that task's hash (``sim_task``): the shared simulation code, the task's own
 environment and expert modules and its ``TASK_SPECS`` entry, without the other tasks' modules
 and entries, so a new task variant in a module of its own leaves every other task's results
