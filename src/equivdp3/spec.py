@@ -132,6 +132,17 @@ TASK_SPECS: dict[str, TaskSpec] = {
             sources=6,  # both layouts among them (seeds 0-5: 4 paper, 2 mirrored)
             episodes=360,
         ),
+        TaskSpec(
+            "pick_place_goal",
+            "Task 2 goal",
+            "Task 2 goal (pick-and-place, the bin drawn per episode, box resting in it)",
+            ("pick", "place"),
+            "equivdp3.sim.tasks.pick_place_goal:make_pick_place_goal",
+            _PICK_PLACE_EXPERT,
+            family="pick_place",
+            sources=6,
+            episodes=360,
+        ),
         _task1_stance(
             "loco_manip_stance", "Task 1 stance", "pelvis-goal commands", "make_loco_manip_stance"
         ),

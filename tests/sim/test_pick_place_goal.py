@@ -1,0 +1,94 @@
+"""Task 2 goal: the bin drawn per episode, and success only for a box resting in it."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+from equivdp3 import experts, sim  # noqa: E402
+from equivdp3.sim.exceptions import InvalidConfig  # noqa: E402
+from equivdp3.sim.record import rollout  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def env():
+    return sim.make("pick_place_goal", condition="id")
+
+
+def test_bin_is_drawn_in_the_reach_region_opposite_the_box(env):
+    sides = sim.make("pick_place_sides", condition="id", max_steps=30)
+    c = env.task_config
+    places = []
+    for seed in range(30):
+        env.reset(seed=seed, capture_cloud=False)
+        sides.reset(seed=seed, capture_cloud=False)
+        meta = env.episode_meta
+        # the same seed draws pick_place_sides' box and layout; the bin is drawn after them
+        assert meta["layout"] == sides.episode_meta["layout"]
+        np.testing.assert_allclose(meta["box_start"], sides.episode_meta["box_start"])
+        x, y = meta["bin_start"]
+        np.testing.assert_allclose(env.data.xpos[env._bin][:2], (x, y), atol=1e-12)
+        assert np.sign(y) == -np.sign(meta["box_start"][1])
+        assert x >= c.bin_x_min and abs(y) >= -c.bin_y_max
+        assert np.hypot(x - c.reach_centre[0], -abs(y) - c.reach_centre[1]) <= c.reach_radius
+        places.append((x, abs(y)))
+    spread = np.ptp(places, axis=0)
+    assert spread[0] > 0.10 and spread[1] > 0.12  # wider than the box's clearance in the bin
+    env.reset(seed=4, capture_cloud=False)
+    first = env.episode_meta["bin_start"]
+    env.reset(seed=4, capture_cloud=False)
+    assert env.episode_meta["bin_start"] == first
+
+
+def _set_box(env, offset, tilt=0.0):
+    """The box at ``offset`` from the bin's floor-top centre, tilted about its x axis."""
+    adr = env._box_qadr
+    pos = env.data.xpos[env._bin] + offset
+    env.data.qpos[adr : adr + 7] = [*pos, np.cos(tilt / 2), np.sin(tilt / 2), 0, 0]
+    env.data.qvel[env._box_dadr : env._box_dadr + 6] = 0
+    env._mj.mj_forward(env.model, env.data)
+
+
+def test_success_needs_the_box_upright_on_the_bin_floor(env):
+    env.reset(seed=0, capture_cloud=False)
+    h = env.task_config.box_size[2]
+    _set_box(env, (0.0, 0.0, h / 2))
+    assert env.box_placed()
+    _set_box(env, (0.0, 0.0, h / 2 + 0.03))  # held above the floor
+    assert not env.box_placed()
+    _set_box(env, (0.0, 0.0, h / 2), tilt=np.radians(14))  # leaning, as on a wall
+    assert not env.box_placed()
+    _set_box(env, (0.14, 0.0, h / 2))  # centre outside the inner footprint
+    assert not env.box_placed()
+
+
+def test_config_rejects_a_region_out_of_reach():
+    with pytest.raises(InvalidConfig, match="reach disc"):
+        sim.make("pick_place_goal", reach_radius=0.1)
+
+
+def test_expert_succeeds_and_aiming_at_the_average_bin_place_does_not(env):
+    """The expert solves both layouts; carried to where the bin lies on average (on the
+    right side), the same episode fails: the goal has to be seen."""
+    for seed, layout in ((0, "paper"), (3, "mirrored")):
+        result = rollout(env, experts.make("pick_place_goal", env), seed=seed, cloud_every=8)
+        assert env.episode_meta["layout"] == layout
+        assert result.success, (layout, result.meta)
+
+    rng = np.random.default_rng(0)
+    average = np.mean([env.task_config.draw_bin(rng) for _ in range(4000)], axis=0)
+    truth = env.task_privileged
+
+    def average_bin():
+        out = truth()
+        world_T_bin = out["world_T_bin"].copy()
+        world_T_bin[:2, 3] = average[0], np.sign(world_T_bin[1, 3]) * abs(average[1])
+        return {**out, "world_T_bin": world_T_bin}
+
+    env.task_privileged = average_bin
+    try:
+        result = rollout(env, experts.make("pick_place_goal", env), seed=0, cloud_every=8)
+    finally:
+        del env.task_privileged
+    assert not result.success
+    bin_place = np.array(env.episode_meta["bin_start"])
+    assert np.linalg.norm(bin_place - average) < 0.03  # a near miss, not a far one
