@@ -453,8 +453,8 @@ def generate_cmd(
     recipe: Annotated[
         str | None,
         typer.Option(
-            help="Paper dataset recipe: pick_place (360 from 5 sources) "
-            "or loco_manip (200 from 1); sets task, n and --make-sources."
+            help="Dataset recipe, one per task (the paper's: pick_place, 360 episodes from 5 "
+            "sources; loco_manip, 200 from 1); sets task, n and --make-sources."
         ),
     ] = None,
     condition: Annotated[str, typer.Option(help="id, ood or camera.")] = "id",

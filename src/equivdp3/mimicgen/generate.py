@@ -261,6 +261,6 @@ def run_command(
         options.setdefault("seed", r.seed)
         options.setdefault("episode", r.episode)
     if task is None or n is None:
-        raise MimicGenError("pass --task and --n, or --recipe (loco_manip or pick_place)")
+        raise MimicGenError("pass --task and --n, or --recipe (one per task)")
     config = GenerateConfig(task=task, sources=sources, out=out, n=n, **options)
     return run(config, make_sources=make_sources or 0, source_seed=source_seed or 0)
