@@ -3,13 +3,15 @@
 Two things let a planner that does not look solve the other Task 2 variants: the squeeze
 grasp centres the box between the palms (``pick_place_wide``), and Arena's success counts a
 box that is still held, tilted on a bin wall, as placed, as long as its centre is over the
-inner footprint: the scripted expert aimed 13 cm beside the bin centre still succeeds 4/4.
+inner footprint: the scripted expert aimed 13 cm beside the bin centre still succeeds 4/4
+(docs/results/goal-task2/arena_leniency.py).
 So here, per episode:
 
 - box and bin swap sides with probability 1/2, as in ``pick_place_sides``;
-- the bin's centre is drawn from a 12 x 18 cm region on the bin's side (``bin_x``,
-  ``bin_y``; y mirrored with the layout), about the bin's own size, as far as the scripted
-  expert still reaches;
+- the bin's centre is drawn uniformly over the part of the table where the far palm,
+  holding the box over the bin, stays within reach of its shoulder (about 15 x 19 cm, y
+  mirrored with the layout): at fixed bin places the expert places 6/6 inside that region
+  and at most 3/6 outside it (docs/results/goal-task2/bin_reach.py);
 - success asks for the box *in* the bin: centre over the inner footprint, upright (tilt
   under ``rest_tilt``), its bottom on the bin floor (within ``rest_height``) and at rest.
   A box released over a wall or held against it does not count.
