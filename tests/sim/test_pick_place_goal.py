@@ -67,8 +67,8 @@ def test_config_rejects_a_region_out_of_reach():
 
 
 def test_expert_succeeds_and_aiming_at_the_average_bin_place_does_not(env):
-    """The expert solves both layouts; carried to where the bin lies on average (on the
-    right side), the same episode fails: the goal has to be seen."""
+    """The expert solves both layouts; carrying to where the bin lies on average on its
+    side, it fails the same episode: the goal has to be seen."""
     for seed, layout in ((0, "paper"), (3, "mirrored")):
         result = rollout(env, experts.make("pick_place_goal", env), seed=seed, cloud_every=8)
         assert env.episode_meta["layout"] == layout
