@@ -22,6 +22,8 @@ TASK = "pick_place_goal"
 def main(run: Path, log: Path) -> None:
     records = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
     held = [r for r in records if r.get("end_stage") == "held_over_bin"]
+    if not held:
+        raise SystemExit(f"{log}: no episode ended held_over_bin")
     first = held[0]
     spec = WorkerSpec(
         kind="planner",
