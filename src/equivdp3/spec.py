@@ -143,6 +143,17 @@ TASK_SPECS: dict[str, TaskSpec] = {
             sources=6,
             episodes=360,
         ),
+        TaskSpec(
+            "pick_place_goal_tight",
+            "Task 2 goal tight",
+            "Task 2 goal tight (the bin drawn per episode and snug around the box)",
+            ("pick", "place"),
+            "equivdp3.sim.tasks.pick_place_goal_tight:make_pick_place_goal_tight",
+            _PICK_PLACE_EXPERT,
+            family="pick_place",
+            sources=6,
+            episodes=360,
+        ),
         _task1_stance(
             "loco_manip_stance", "Task 1 stance", "pelvis-goal commands", "make_loco_manip_stance"
         ),

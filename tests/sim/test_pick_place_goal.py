@@ -92,3 +92,26 @@ def test_expert_succeeds_and_aiming_at_the_average_bin_place_does_not(env):
     assert not result.success
     bin_place = np.array(env.episode_meta["bin_start"])
     assert np.linalg.norm(bin_place - average) < 0.03  # a near miss, not a far one
+
+
+def test_tight_variant_draws_the_same_episode_with_a_snugger_bin(env):
+    tight = sim.make("pick_place_goal_tight", condition="id")
+    inner = np.array(tight.task_config.bin_inner_xy)
+    assert np.all(inner < env.task_config.bin_inner_xy)
+    assert np.all(inner > env.task_config.box_size[:2])  # still room for the box
+    for seed in (0, 3):
+        env.reset(seed=seed, capture_cloud=False)
+        tight.reset(seed=seed, capture_cloud=False)
+        assert tight.episode_meta["bin_start"] == env.episode_meta["bin_start"]
+        assert tight.episode_meta["layout"] == env.episode_meta["layout"]
+    # a box dropped 2.75 cm off the bin centre in x (its bottom just over the walls) lands on
+    # the loose bin's floor and on the snug bin's wall
+    h = env.task_config.box_size[2]
+    for e, placed in ((env, True), (tight, False)):
+        e.reset(seed=0, capture_cloud=False)
+        _set_box(e, (0.0275, 0.0, h / 2 + 0.04))
+        for _ in range(300):
+            e._mj.mj_step(e.model, e.data)
+        assert bool(e.box_placed()) is placed
+    result = rollout(tight, experts.make("pick_place_goal_tight", tight), seed=0, cloud_every=8)
+    assert result.success, result.meta

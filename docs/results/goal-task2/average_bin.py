@@ -5,6 +5,8 @@ true box pose, so this bounds a blind planner from above: it must also guess the
 half the episodes) and grasp without seeing the box.
 
     .venv/bin/python docs/results/goal-task2/average_bin.py 40 > docs/results/goal-task2/average_bin.txt
+
+A second argument names another variant of it (``pick_place_goal_tight``: ../goal-tight).
 """
 
 import sys
@@ -15,11 +17,9 @@ from equivdp3 import experts, sim
 from equivdp3.sim.record import rollout
 from equivdp3.stamp import stamp
 
-TASK = "pick_place_goal"
 
-
-def main(episodes: int) -> None:
-    env = sim.make(TASK, condition="id")
+def main(episodes: int, task: str) -> None:
+    env = sim.make(task, condition="id")
     rng = np.random.default_rng(0)
     average = np.mean([env.task_config.draw_bin(rng) for _ in range(20_000)], axis=0)
     truth = env.task_privileged
@@ -31,12 +31,12 @@ def main(episodes: int) -> None:
         return {**out, "world_T_bin": world_T_bin}
 
     env.task_privileged = average_bin
-    print(f"# {stamp(TASK)}")
+    print(f"# {stamp(task)}")
     print(f"# average bin place (paper layout): x {average[0]:.3f} m, y {average[1]:.3f} m")
     print("seed layout bin_x bin_y miss_cm success failure")
     successes = 0
     for seed in range(episodes):
-        result = rollout(env, experts.make(TASK, env), seed, cloud_every=8, record_extras=False)
+        result = rollout(env, experts.make(task, env), seed, cloud_every=8, record_extras=False)
         x, y = env.episode_meta["bin_start"]
         miss = 100 * np.hypot(x - average[0], abs(y) - abs(average[1]))
         successes += result.success
@@ -49,4 +49,4 @@ def main(episodes: int) -> None:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]))
+    main(int(sys.argv[1]), sys.argv[2] if len(sys.argv) > 2 else "pick_place_goal")
