@@ -5,9 +5,10 @@ bin's average place on one side and place it whenever the drawn bin lies near th
 scripted expert doing that, told the side, places 9 of 40 episodes, so a blind planner that
 guesses the side is bounded near 11 %, above the issue's 10 %. What it gets is the clearance
 the bin leaves around the box (3 cm in x, 5 cm in y). Here the bin's inner footprint is
-0.21 x 0.28 m (2.5 and 4 cm of clearance): the expert told the side and aiming at the average
-place places 3 of 30, the expert itself 30 of 30 (docs/results/goal-tight/README.md). Region,
-layouts and the resting test are ``pick_place_goal``'s.
+0.21 x 0.26 m (2.5 and 3 cm of clearance), as snug as the expert still places every
+episode; the expert told the side and aiming at the average place places few
+(docs/results/goal-tight/README.md). Region, layouts and the resting test are
+``pick_place_goal``'s.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from equivdp3.sim.tasks.pick_place_goal import PickPlaceGoalConfig, PickPlaceGoa
 
 @dataclass(frozen=True)
 class PickPlaceGoalTightConfig(PickPlaceGoalConfig):
-    bin_inner_xy: tuple[float, float] = (0.21, 0.28)
+    bin_inner_xy: tuple[float, float] = (0.21, 0.26)
 
 
 class PickPlaceGoalTightEnv(PickPlaceGoalEnv):
