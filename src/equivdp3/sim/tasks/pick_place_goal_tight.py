@@ -5,10 +5,9 @@ bin's average place on one side and place it whenever the drawn bin lies near th
 scripted expert doing that, told the side, places 9 of 40 episodes, so a blind planner that
 guesses the side is bounded near 11 %, above the issue's 10 %. What it gets is the clearance
 the bin leaves around the box (3 cm in x, 5 cm in y). Here the bin's inner footprint is
-0.21 x 0.26 m (2.5 and 3 cm of clearance), as snug as the expert still places every
-episode; the expert told the side and aiming at the average place places few
-(docs/results/goal-tight/README.md). Region, layouts and the resting test are
-``pick_place_goal``'s.
+0.21 x 0.26 m (2.5 and 3 cm of clearance): the expert still places 60 of 60, and told the
+side but aiming at the average place 4 of 40 (docs/results/goal-tight/README.md). Region,
+layouts and the resting test are ``pick_place_goal``'s.
 """
 
 from __future__ import annotations
