@@ -469,6 +469,13 @@ def generate_cmd(
         int | None, typer.Option(help="Attempt budget over the whole run (default 4 n + 20).")
     ] = None,
     noise: Annotated[float, typer.Option(help="Std of the wrist command noise.")] = 0.003,
+    correction: Annotated[
+        float,
+        typer.Option(
+            help="Corrective demonstrations: std (m) of a horizontal wrist offset per approach "
+            "and carry, sent but not stored (0: none)."
+        ),
+    ] = 0.0,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """MimicGen-style demonstrations: re-target annotated expert sources to new scenes,
@@ -489,7 +496,7 @@ def generate_cmd(
         workers=workers,
         resume=resume,
         max_attempts=max_attempts,
-        episode=EpisodeConfig(noise=noise),
+        episode=EpisodeConfig(noise=noise, correction=correction),
         progress=progress,
     )
     typer.echo(report.summary())

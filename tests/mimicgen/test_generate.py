@@ -18,6 +18,7 @@ from equivdp3.mimicgen.episode import AttemptRunner
 from equivdp3.mimicgen.exceptions import MimicGenError
 from equivdp3.mimicgen.generate import generate
 from equivdp3.mimicgen.sources import load_sources, make_sources
+from equivdp3.spec import Command
 from equivdp3.train.windows import WindowDataset
 from points import fault_seeds, kill_signal, run_file_limited
 
@@ -109,6 +110,43 @@ def test_generation_keeps_successes_and_writes_a_valid_store(reference):
     batch = windows.batch(np.array([0, len(windows) - 1]))
     assert tuple(batch["point_cloud"].shape) == (2, 2, 1024, 3)
     assert tuple(batch["action"].shape) == (2, 16, 23)
+
+
+def test_corrections_are_sent_but_not_stored(sources_path, env, tmp_path):
+    """With ``correction`` both wrists are sent one horizontal offset per approach and carry,
+    a half sine that vanishes at the subtask's ends; the store keeps the commands less it,
+    and replaying what was sent reproduced the attempt (generate checks it). Without it the
+    labels are the commands and the settings identity is the one of earlier stores."""
+    assert "correction" not in EpisodeConfig().identity()
+    config = EpisodeConfig(correction=0.03)
+    out = tmp_path / "corrected.zarr"
+    report = generate(GenerateConfig(TASK, sources_path, out, n=1, episode=config, progress=False))
+    assert report.complete
+    ds = ReplayDataset.open(out)
+    meta = ds.episode_meta[0]
+    assert ds.attrs["mimicgen"]["episode"]["correction"] == 0.03
+    runner = AttemptRunner(env, load_sources(sources_path, TASK), subtasks_for(TASK), config)
+    attempt = runner.run(meta["attempt"])
+    np.testing.assert_array_equal(ds.episode(0)["action"], attempt.labels.astype(np.float32))
+    sent = attempt.commands - attempt.labels
+    wrists = np.zeros(23, bool)
+    wrists[Command.LEFT_WRIST_POS] = wrists[Command.RIGHT_WRIST_POS] = True
+    assert not sent[:, ~wrists].any()
+    left, right = sent[:, Command.LEFT_WRIST_POS], sent[:, Command.RIGHT_WRIST_POS]
+    np.testing.assert_allclose(left, right, atol=1e-12)
+    assert np.abs(left[:, 2]).max() < 1e-12  # horizontal
+    for sub in attempt.subtasks:
+        part = left[sub["start"] : sub["stop"]]
+        if sub["name"] not in config.correction_subtasks:
+            assert not part.any() and "correction" not in sub
+            continue
+        drawn = np.array(sub["correction"])
+        assert np.abs(drawn[:2]).max() > 1e-3
+        peak = part[np.argmax(np.abs(part[:, 0]))]
+        np.testing.assert_allclose(peak, drawn, atol=2e-3)  # the sine's top
+        assert np.abs(part[[0, -1]]).max() < 0.15 * np.abs(drawn).max()
+    plain = AttemptRunner(env, load_sources(sources_path, TASK), subtasks_for(TASK)).run(0)
+    np.testing.assert_array_equal(plain.labels, plain.commands)
 
 
 def test_failed_attempts_are_not_kept(sources_path, tmp_path):

@@ -22,6 +22,13 @@ class EpisodeConfig:
     waiting for the success check. ``whole_task``: run every attempt through the sources'
     whole plan (release and retreat included) and judge it at the end, instead of ending at
     the first step the success check passes (which cut every demo off before the release).
+    ``correction`` (beyond the paper; DART-style corrective demonstrations): std (metres) of
+    a horizontal offset drawn per ``correction_subtasks`` subtask and added to both wrist
+    positions sent, weighted by a half sine over the subtask's steps (zero at its first and
+    last), while the stored action is the command without it. Held box and hands drift off
+    the demonstration and the labels bring them back, so a planner learns to correct from
+    what it sees rather than to extrapolate its own motion. 0 (the default) draws nothing:
+    the random stream and the episodes are those without the option.
     """
 
     noise: float = 0.003
@@ -31,10 +38,23 @@ class EpisodeConfig:
     tail_steps: int = 60
     noise_during_interpolation: bool = False
     whole_task: bool = True
+    correction: float = 0.0
+    correction_subtasks: tuple[str, ...] = ("approach", "carry")
 
     def __post_init__(self) -> None:
         if self.noise < 0:
             raise MimicGenError(f"EpisodeConfig.noise must be >= 0, got {self.noise}")
+        if self.correction < 0:
+            raise MimicGenError(f"EpisodeConfig.correction must be >= 0, got {self.correction}")
+        object.__setattr__(self, "correction_subtasks", tuple(self.correction_subtasks))
+
+    def identity(self) -> dict[str, Any]:
+        """The settings a resumed run must match; without corrections, those of stores made
+        before the option existed (so they still resume)."""
+        d = asdict(self)
+        if not self.correction:
+            del d["correction"], d["correction_subtasks"]
+        return d
         if self.interpolation_steps < 0:
             raise MimicGenError(
                 f"EpisodeConfig.interpolation_steps must be >= 0, got {self.interpolation_steps}"
@@ -91,6 +111,6 @@ class GenerateConfig:
             "task": self.task,
             "condition": self.condition,
             "seed": self.seed,
-            "episode": asdict(self.episode),
+            "episode": self.episode.identity(),
             "env_options": dict(self.env_options),
         }

@@ -7,7 +7,8 @@ Per subtask (annotation.py), at its first step:
 3. arm subtask: re-target the source's world wrist targets (retarget.py), interpolate from the
    last commanded targets into the first one over ``interpolation_steps``, then follow them,
    each step commanding ``inv(world_T_pelvis_now) @ world_T_wrist_new[t]`` with the source's
-   hands, torso and base entries, plus Gaussian noise on the wrist entries;
+   hands, torso and base entries, plus Gaussian noise on the wrist entries (and, with
+   ``correction``, a smooth offset that is sent but not stored: config.py);
    navigate subtask: walk to the re-targeted stance (navigation.py);
 4. after the last subtask hold the last command until the success check passes, for at
    most ``tail_steps`` (with ``whole_task`` the env does not end at success, so the episode
@@ -53,6 +54,7 @@ class Attempt:
     success: bool
     failure_reason: str | None
     commands: np.ndarray  # (T, 23) what was sent, noise included
+    labels: np.ndarray  # (T, 23) what the store keeps: the commands less any correction
     states: np.ndarray  # (T, 28) float32, the observation before each command
     subtasks: list[dict[str, Any]] = field(default_factory=list)  # name, source, start, stop
     env_meta: dict[str, Any] = field(default_factory=dict)
@@ -81,13 +83,15 @@ class _Execution:
         self.env = env
         self.obs = obs
         self.commands: list[np.ndarray] = []
+        self.labels: list[np.ndarray] = []
         self.states: list[np.ndarray] = []
         self.info: dict[str, Any] = {}
         self.done = False
 
-    def step(self, command: np.ndarray) -> None:
+    def step(self, command: np.ndarray, label: np.ndarray | None = None) -> None:
         self.states.append(np.asarray(self.obs["state"], dtype=np.float32))
         self.commands.append(np.asarray(command, dtype=np.float64))
+        self.labels.append(np.asarray(command if label is None else label, dtype=np.float64))
         self.obs, _, terminated, truncated, self.info = self.env.step(command, capture_cloud=False)
         self.done = bool(terminated or truncated)
 
@@ -141,11 +145,14 @@ class AttemptRunner:
             src = select_source(
                 self.sources, spec.name, spec.frame, world_T_obj_new, rng, self.config
             )
+            drawn = {}
             if spec.kind == "arm":
-                self._run_arm(ex, spec, src, world_T_obj_new, rng)
+                drawn = self._run_arm(ex, spec, src, world_T_obj_new, rng)
             else:
                 self._run_navigation(ex, spec, src, world_T_obj_new, rng)
-            subtasks.append({"name": spec.name, "source": src.name, "start": start, "stop": ex.t})
+            subtasks.append(
+                {"name": spec.name, "source": src.name, "start": start, "stop": ex.t, **drawn}
+            )
         for _ in range(self.config.tail_steps):
             if ex.done or ex.info.get("success"):
                 break
@@ -158,13 +165,16 @@ class AttemptRunner:
             success=success,
             failure_reason=reason,
             commands=np.stack(ex.commands) if ex.commands else np.zeros((0, 23)),
+            labels=np.stack(ex.labels) if ex.labels else np.zeros((0, 23)),
             states=np.stack(ex.states) if ex.states else np.zeros((0, 28), np.float32),
             subtasks=subtasks,
             env_meta=dict(self.env.episode_meta),
             env_subgoals=dict(ex.info.get("subgoals", {})),
         )
 
-    def _run_arm(self, ex: _Execution, spec, src: SourceDemo, world_T_obj_new, rng) -> None:
+    def _run_arm(self, ex: _Execution, spec, src: SourceDemo, world_T_obj_new, rng) -> dict:
+        """Interpolate into, then follow, the re-targeted source segment. Returns what was
+        drawn for the episode meta: the correction offset, where one applies."""
         span = src.span(spec.name)
         cmds = src.commands[span.start : span.stop]
         left_src, right_src = rt.command_wrists_world(
@@ -182,15 +192,36 @@ class AttemptRunner:
             template[C.HANDS] = self._last_command[C.HANDS]
             for k in range(n):
                 if ex.done:
-                    return
+                    return {}
                 cmd = self._command(template, left_i[k], right_i[k])
                 noisy = self._noisy(cmd, rng, apply=self.config.noise_during_interpolation)
                 ex.step(noisy)
+        offset = self._correction(spec.name, rng)
+        offsets = None
+        if offset is not None:  # a half sine over the steps: zero before and after them
+            weight = np.sin(np.pi * np.arange(1, len(cmds) + 1) / (len(cmds) + 1))
+            offsets = weight[:, None] * offset
         for t in range(len(cmds)):
             if ex.done:
-                return
-            ex.step(self._noisy(self._command(cmds[t], left[t], right[t]), rng, apply=True))
+                break
+            label = self._noisy(self._command(cmds[t], left[t], right[t]), rng, apply=True)
+            sent = label
+            if offsets is not None:
+                sent = label.copy()
+                sent[C.LEFT_WRIST_POS] += offsets[t]
+                sent[C.RIGHT_WRIST_POS] += offsets[t]
+            ex.step(sent, label)
             self._last_world = (left[t], right[t])
+        return {} if offset is None else {"correction": offset.round(6).tolist()}
+
+    def _correction(self, subtask: str, rng: np.random.Generator) -> np.ndarray | None:
+        """The horizontal offset (pelvis frame) of both wrists at the middle of this
+        subtask, or None. Drawn only where it applies, so without corrections the random
+        stream is the one from before the option."""
+        cfg = self.config
+        if not cfg.correction or subtask not in cfg.correction_subtasks:
+            return None
+        return np.array([*rng.normal(0.0, cfg.correction, size=2), 0.0])
 
     def _command(self, template: np.ndarray, world_T_left, world_T_right) -> np.ndarray:
         """The source's command with re-targeted wrists, holding the base as the episode

@@ -17,13 +17,13 @@ from __future__ import annotations
 import json
 import time
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from equivdp3.data.exceptions import DatasetError
 from equivdp3.data.schema import read_attrs, root_attrs
 from equivdp3.mimicgen.annotation import subtasks_for
-from equivdp3.mimicgen.config import GenerateConfig
+from equivdp3.mimicgen.config import EpisodeConfig, GenerateConfig
 from equivdp3.mimicgen.exceptions import MimicGenError
 from equivdp3.mimicgen.sources import fingerprint, load_sources
 from equivdp3.mimicgen.workers import RunnerSpec, ordered_outcomes
@@ -187,7 +187,7 @@ def generate(config: GenerateConfig) -> GenerationReport:
                     result = outcome.attempt
                     if result.success:
                         meta = {**result.meta(), "n_steps": result.n_steps}
-                        writer.add_episode(outcome.clouds, outcome.states, result.commands, meta)
+                        writer.add_episode(outcome.clouds, outcome.states, result.labels, meta)
                         bar.update(1)
                     log.append(
                         [result.attempt, result.success, result.failure_reason, result.n_steps]
@@ -244,11 +244,13 @@ def run_command(
     recipe: str | None = None,
     make_sources: int | None = None,
     source_seed: int | None = None,
+    correction: float | None = None,
     **options: Any,
 ) -> GenerationReport:
     """The ``generate`` command: a recipe (recipes.py) supplies task, episode count and the
     number of sources to record; explicit task / n / make_sources override it. ``options``
-    are the other GenerateConfig fields (condition, seed, workers, resume, ...)."""
+    are the other GenerateConfig fields (condition, seed, workers, resume, ...);
+    ``correction`` sets the episode's (EpisodeConfig.correction)."""
     from equivdp3.mimicgen.recipes import get_recipe
 
     if recipe is not None:
@@ -262,5 +264,8 @@ def run_command(
         options.setdefault("episode", r.episode)
     if task is None or n is None:
         raise MimicGenError("pass --task and --n, or --recipe (one per task)")
+    if correction is not None:
+        episode = options.get("episode", EpisodeConfig())
+        options["episode"] = replace(episode, correction=correction)
     config = GenerateConfig(task=task, sources=sources, out=out, n=n, **options)
     return run(config, make_sources=make_sources or 0, source_seed=source_seed or 0)

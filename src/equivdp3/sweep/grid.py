@@ -40,6 +40,7 @@ GENERATE_KEYS = {
     "seed",
     "workers",
     "max_attempts",
+    "correction",
 }
 
 
