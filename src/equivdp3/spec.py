@@ -154,6 +154,17 @@ TASK_SPECS: dict[str, TaskSpec] = {
             sources=6,
             episodes=360,
         ),
+        TaskSpec(
+            "pick_place_goal_oneside",
+            "Task 2 goal one side",
+            "Task 2 goal one side (the snug bin drawn per episode, always on the right)",
+            ("pick", "place"),
+            "equivdp3.sim.tasks.pick_place_goal_oneside:make_pick_place_goal_oneside",
+            _PICK_PLACE_EXPERT,
+            family="pick_place",
+            sources=6,
+            episodes=360,
+        ),
         _task1_stance(
             "loco_manip_stance", "Task 1 stance", "pelvis-goal commands", "make_loco_manip_stance"
         ),
