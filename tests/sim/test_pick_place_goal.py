@@ -115,3 +115,26 @@ def test_tight_variant_draws_the_same_episode_with_a_snugger_bin(env):
         assert bool(e.box_placed()) is placed
     result = rollout(tight, experts.make("pick_place_goal_tight", tight), seed=0, cloud_every=8)
     assert result.success, result.meta
+
+
+def test_one_side_variant_keeps_the_paper_layout_and_draws_the_snug_bin_over_the_region():
+    one = sim.make("pick_place_goal_oneside", condition="id")
+    tight = sim.make("pick_place_goal_tight", condition="id")
+    assert one.task_config.bin_inner_xy == tight.task_config.bin_inner_xy
+    c = one.task_config
+    places = []
+    for seed in range(30):
+        one.reset(seed=seed, capture_cloud=False)
+        tight.reset(seed=seed, capture_cloud=False)
+        meta = one.episode_meta
+        assert meta["layout"] == "paper" and meta["box_start"][1] > 0
+        if tight.episode_meta["layout"] == "paper":  # the box is drawn before the layout
+            assert meta["box_start"] == tight.episode_meta["box_start"]
+        x, y = meta["bin_start"]
+        assert y < 0 and x >= c.bin_x_min and y <= c.bin_y_max
+        assert np.hypot(x - c.reach_centre[0], y - c.reach_centre[1]) <= c.reach_radius
+        places.append((x, y))
+    spread = np.ptp(places, axis=0)
+    assert spread[0] > 0.10 and spread[1] > 0.12
+    result = rollout(one, experts.make("pick_place_goal_oneside", one), seed=0, cloud_every=8)
+    assert result.success, result.meta
