@@ -112,6 +112,22 @@ def test_generation_keeps_successes_and_writes_a_valid_store(reference):
     assert tuple(batch["action"].shape) == (2, 16, 23)
 
 
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"noise": -0.1},
+        {"correction": -0.01},
+        {"correction_subtasks": ("carrry",)},
+        {"interpolation_steps": -1},
+        {"nn_k": 0},
+        {"tail_steps": -1},
+    ],
+)
+def test_episode_settings_are_checked(bad):
+    with pytest.raises(MimicGenError):
+        EpisodeConfig(**bad)
+
+
 def test_corrections_are_sent_but_not_stored(sources_path, env, tmp_path):
     """With ``correction`` both wrists are sent one horizontal offset per approach and carry,
     a half sine that vanishes at the subtask's ends; the store keeps the commands less it,

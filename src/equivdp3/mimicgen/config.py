@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from equivdp3.mimicgen.exceptions import MimicGenError
+from equivdp3.sim.record import SUBTASKS
 from equivdp3.spec import CONDITIONS, TASKS
 
 
@@ -47,14 +48,12 @@ class EpisodeConfig:
         if self.correction < 0:
             raise MimicGenError(f"EpisodeConfig.correction must be >= 0, got {self.correction}")
         object.__setattr__(self, "correction_subtasks", tuple(self.correction_subtasks))
-
-    def identity(self) -> dict[str, Any]:
-        """The settings a resumed run must match; without corrections, those of stores made
-        before the option existed (so they still resume)."""
-        d = asdict(self)
-        if not self.correction:
-            del d["correction"], d["correction_subtasks"]
-        return d
+        unknown = set(self.correction_subtasks) - set(SUBTASKS)
+        if unknown:
+            raise MimicGenError(
+                f"EpisodeConfig.correction_subtasks: unknown {sorted(unknown)}; "
+                f"subtasks are {SUBTASKS}"
+            )
         if self.interpolation_steps < 0:
             raise MimicGenError(
                 f"EpisodeConfig.interpolation_steps must be >= 0, got {self.interpolation_steps}"
@@ -63,6 +62,14 @@ class EpisodeConfig:
             raise MimicGenError(f"EpisodeConfig.nn_k must be >= 1, got {self.nn_k}")
         if self.rot_weight < 0 or self.tail_steps < 0:
             raise MimicGenError("EpisodeConfig.rot_weight and tail_steps must be >= 0")
+
+    def identity(self) -> dict[str, Any]:
+        """The settings a resumed run must match; without corrections, those of stores made
+        before the option existed (so they still resume)."""
+        d = asdict(self)
+        if not self.correction:
+            del d["correction"], d["correction_subtasks"]
+        return d
 
 
 @dataclass(frozen=True)
