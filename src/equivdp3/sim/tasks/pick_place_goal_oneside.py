@@ -9,7 +9,9 @@ measures data per side more than perception. Here the layout is always the paper
 the left, bin on the right) and only the snug bin's place is drawn, over the same region:
 what a planner must see is where the bin lies, and what a blind one can do is carry the box
 to the bin's average place (the scripted expert doing that places 4 of 40,
-docs/results/goal-tight/average_bin.txt).
+docs/results/goal-oneside/average_bin.txt). Measured there: the blind control places 14 % and
+20 % at budgets 10 and 25, EquivDP3 24 % and 38 %, PointNet 18 % and 30 %; without the swap
+the blind control is over the issue's 10 %.
 """
 
 from __future__ import annotations
