@@ -7,6 +7,8 @@ OUT/data/pick_place_goal_tight.zarr).
 
     .venv/bin/python docs/results/goal-oneside/by_layout.py docs/results/goal-tight \\
         OUT/data/pick_place_goal_tight.zarr > docs/results/goal-oneside/by_layout.txt
+
+and with ``docs/results/goal-tight-seeds`` into ``by_layout_seeds.txt`` (the same store).
 """
 
 import collections
