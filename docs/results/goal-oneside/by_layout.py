@@ -31,6 +31,9 @@ def layouts(env, seeds) -> list[str]:
 
 
 def main(folder: Path, store: Path) -> None:
+    from equivdp3.data import ReplayDataset
+
+    demo_layout = [m["scene"]["layout"] for m in ReplayDataset.open(store).episode_meta]
     envs = {c: sim.make(TASK, condition=c) for c in ("id", "ood", "camera")}
     print(f"# {stamp(TASK)}")
     print("run condition layout episodes placed end stages | budget demos of that layout")
@@ -38,7 +41,7 @@ def main(folder: Path, store: Path) -> None:
         run = log.parents[2]
         episodes = [json.loads(line) for line in log.read_text().splitlines()]
         split = json.loads((run / "split.json").read_text())
-        demos = collections.Counter(demo_layouts(store, split["budget"]))
+        demos = collections.Counter(demo_layout[i] for i in split["budget"])
         by = collections.defaultdict(list)
         env = envs[log.parent.name]  # the condition's draws
         for e, layout in zip(episodes, layouts(env, [e["seed"] for e in episodes])):
@@ -50,13 +53,6 @@ def main(folder: Path, store: Path) -> None:
                 f"{sum(e['success'] for e in group)} {dict(sorted(stages.items()))} | "
                 f"{demos.get(layout, 0)}"
             )
-
-
-def demo_layouts(store: Path, budget) -> list[str]:
-    from equivdp3.data import ReplayDataset
-
-    meta = ReplayDataset.open(store).episode_meta
-    return [meta[i]["scene"]["layout"] for i in budget]
 
 
 if __name__ == "__main__":

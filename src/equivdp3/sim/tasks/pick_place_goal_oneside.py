@@ -4,9 +4,9 @@ On ``pick_place_goal_tight`` the blind control stays near 0 %, but so do the sig
 planners' successes on the side their budget holds fewer demonstrations of: at budget 10
 (6 mirrored, 4 paper-layout demos) EquivDP3 and PointNet each placed 7 of 22 mirrored
 episodes and 1 of 28 paper-layout ones, EquivDP3 over three training seeds 13 of 66 and 5 of
-84 (docs/results/goal-oneside/README.md). A side swap
-halves the demonstrations per bin region and asks a guess a cloud answers at once, so it
-measures data per side more than perception. Here the layout is always the paper's (box on
+84 (docs/results/goal-oneside/README.md). A side swap halves the demonstrations per bin
+region and asks a guess a cloud answers at once, so it measures data per side more than
+perception. Here the layout is always the paper's (box on
 the left, bin on the right) and only the snug bin's place is drawn, over the same region:
 what a planner must see is where the bin lies, and what a blind one can do is carry the box
 to the bin's average place (the scripted expert doing that places 4 of 40,
