@@ -186,6 +186,11 @@ TASK_SPECS: dict[str, TaskSpec] = {
 TASKS = tuple(TASK_SPECS)
 PAPER_TASKS = tuple(name for name, t in TASK_SPECS.items() if t.paper)
 CONDITIONS = ("id", "ood", "camera")
+# beyond the paper, read by training only: per task family that stands in one place, the
+# subtask whose last step holds the box over its goal (the bin); the mean of the two
+# commanded wrist positions there (pelvis frame) is the place goal that
+# ``PlannerConfig.keypoint_goal_weight`` asks the first keypoint to lie on
+PLACE_GOAL_SUBTASK = {"pick_place": "carry"}
 # the planner's inference paths (DP3Planner.set_inference), named by the eval config too
 PRECISIONS = ("fp32", "bf16", "int8", "auto")
 # beyond the paper: ``equivdp3_chiral``, EquivDP3 that tells a scene from its mirror image;

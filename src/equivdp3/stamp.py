@@ -41,6 +41,7 @@ PACKAGE = Path(__file__).resolve().parent
 SIM_DEFINITION = ("sim", "robot", "experts", "perception", "geometry.py", "spec.py")
 # spec.py's module-level names that the simulation, the tasks and the experts never read
 NOT_SIMULATION = (
+    "PLACE_GOAL_SUBTASK",
     "PRECISIONS",
     "BEYOND_PAPER_ENCODERS",
     "SIGHTED_ENCODERS",

@@ -64,10 +64,10 @@ class PlannerConfig:
     # (as recorded), "pelvis" (relative to the current pelvis) or "subtask" (as recorded in
     # the task's world_goal_subtasks, relative to the pelvis in the others; goal_frame.py)
     goal_frame: str = "world"
-    # beyond the paper, off by default (tried, not adopted: docs/learning.md): the weight of
-    # an auxiliary loss that asks the encoder's first keypoint (``keypoints=K``) to lie on the
-    # stance goal of the window's current step, seen from the current pelvis (metres^2, x and
-    # y; planner.py)
+    # beyond the paper, off by default (docs/learning.md): the weight of an auxiliary loss
+    # that asks the encoder's first keypoint (``keypoints=K``) to lie on the stance goal of
+    # the window's current step, seen from the current pelvis, or on a standing task's place
+    # goal (spec.PLACE_GOAL_SUBTASK; metres^2, x and y; planner.py)
     keypoint_goal_weight: float = 0.0
 
     def __post_init__(self) -> None:

@@ -340,9 +340,17 @@ class DP3Planner(nn.Module):
         scene, which the diffusion loss alone learned from 25 demos and not from 10
         (docs/results/task1-long-keypoints). Measured at budget 10 it does not: the keypoint
         stays further from the goal than a constant point, with the flags or without
-        (docs/results/task1-long-kpgoal)."""
+        (docs/results/task1-long-kpgoal).
+
+        On a task that stands (Task 2), the batch's ``place_goal`` (B, H, 2) is the target
+        instead, in every window: where the demo's wrists end the carry, over the bin, a
+        place in the scene the cloud shows (train/loop.py). Why: the planners carry the box
+        to a wall of a snug bin, and the diffusion loss barely rewards reading where the
+        bin is (docs/results/goal-oneside)."""
         keypoint = self.encoder.keypoints(batch["point_cloud"][:, -1])[:, 0, :2]
         now = self.config.n_obs_steps - 1
+        if "place_goal" in batch:
+            return ((keypoint - batch["place_goal"][:, now].to(keypoint.dtype)) ** 2).mean()
         goal = goal_to_pelvis(batch["action"][:, now : now + 1], batch["state"])
         error = (keypoint - goal[:, 0, Command.BASE_GOAL][:, :2].to(keypoint.dtype)) ** 2
         if "world_goal" not in batch:

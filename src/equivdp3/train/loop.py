@@ -36,7 +36,7 @@ from equivdp3.io import (
 from equivdp3.layout import SNAPSHOTS, snapshot_dir
 from equivdp3.machine import has_bf16_units
 from equivdp3.policy import DP3Planner
-from equivdp3.spec import COMMAND_DIM, TASK_SPECS, Command
+from equivdp3.spec import COMMAND_DIM, PLACE_GOAL_SUBTASK, TASK_SPECS, Command
 from equivdp3.stamp import stamp
 from equivdp3.train.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from equivdp3.train.config import TrainConfig
@@ -193,11 +193,28 @@ def ema_weights(ema, model):
         ema.restore(model.parameters())
 
 
+def _place_subtask(task: str) -> str | None:
+    """The subtask ending over the place goal of a task that stands (``PLACE_GOAL_SUBTASK``)."""
+    return PLACE_GOAL_SUBTASK.get(TASK_SPECS[task].family) if task in TASK_SPECS else None
+
+
 def _load(ds, episodes, policy_cfg) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """The episodes' arrays, with each step's ``world_goal`` flag for ``goal_frame="subtask"``
-    and ``keypoint_goal_weight`` (1 in the task's ``world_goal_subtasks``)."""
+    and a stance task's ``keypoint_goal_weight`` (1 in the task's ``world_goal_subtasks``),
+    or a standing task's ``place_goal`` (x, y; every step of an episode holds the mean of
+    the wrist commands at the last step of its ``PLACE_GOAL_SUBTASK``)."""
     arrays, ends = ds.load(episodes)
-    if policy_cfg.goal_frame == "subtask" or policy_cfg.keypoint_goal_weight:
+    place = _place_subtask(ds.task)
+    if policy_cfg.keypoint_goal_weight and place:
+        goals, start = [], 0
+        for i, end in zip(episodes, ends):
+            last = start + np.flatnonzero(ds.step_subtasks(i) == place)[-1]
+            wrists = arrays["action"][last, Command.LEFT_WRIST_POS]
+            wrists = (wrists + arrays["action"][last, Command.RIGHT_WRIST_POS])[:2] / 2
+            goals.append(np.broadcast_to(wrists, (int(end) - start, 2)))
+            start = int(end)
+        arrays["place_goal"] = np.concatenate(goals).astype(np.float32)
+    elif policy_cfg.goal_frame == "subtask" or policy_cfg.keypoint_goal_weight:
         world = TASK_SPECS[ds.task].world_goal_subtasks
         arrays["world_goal"] = np.concatenate(
             [np.isin(ds.step_subtasks(i), world) for i in episodes]
@@ -241,10 +258,17 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
             f"goal (command entries 16-18); {ds.task}'s commands hold none"
         )
     if policy_cfg.keypoint_goal_weight and base_command != "stance":
-        raise TrainConfigError(
-            f"policy.keypoint_goal_weight ties a keypoint to a stance task's pelvis goal "
-            f"(command entries 16-18); {ds.task}'s commands hold none"
-        )
+        if not _place_subtask(ds.task):
+            raise TrainConfigError(
+                f"policy.keypoint_goal_weight ties a keypoint to a stance task's pelvis goal "
+                f"(command entries 16-18) or a standing task's place goal "
+                f"(spec.PLACE_GOAL_SUBTASK); {ds.task} has neither"
+            )
+        if ds.action_dim != COMMAND_DIM:
+            raise TrainConfigError(
+                f"policy.keypoint_goal_weight reads the place goal off the {COMMAND_DIM}-d "
+                f"command's wrists; {cfg.dataset} holds {ds.action_dim}-d actions"
+            )
     if policy_cfg.goal_frame == "subtask" and not TASK_SPECS[ds.task].world_goal_subtasks:
         raise TrainConfigError(
             f"policy.goal_frame='subtask' keeps the goal in the world in the task's "

@@ -38,7 +38,8 @@ def window_indices(
 class WindowDataset:
     """In-memory windows: ``batch(ids)`` gathers point_cloud (B, T_obs, N, 3), state
     (B, T_obs, S) and action (B, H, A) as float32 tensors, and the per-step flags of
-    ``world_goal`` (B, H) where the arrays hold them (``PlannerConfig.goal_frame``)."""
+    ``world_goal`` (B, H) or goals ``place_goal`` (B, H, 2) where the arrays hold them
+    (``PlannerConfig.goal_frame``, ``keypoint_goal_weight``)."""
 
     def __init__(
         self,
@@ -63,8 +64,9 @@ class WindowDataset:
         out = {"state": self.arrays["state"][obs], "action": self.arrays["action"][rows]}
         if clouds:
             out["point_cloud"] = self.arrays["point_cloud"][obs]
-        if "world_goal" in self.arrays:
-            out["world_goal"] = self.arrays["world_goal"][rows]
+        for key in ("world_goal", "place_goal"):
+            if key in self.arrays:
+                out[key] = self.arrays[key][rows]
         return {k: torch.from_numpy(v).to(device) for k, v in out.items()}
 
     def action_extremes(self, transform: Callable, block: int = 4096) -> torch.Tensor:
