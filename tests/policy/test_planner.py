@@ -448,6 +448,59 @@ def _shelf_scenes(rng, n):
     return {k: torch.as_tensor(v, dtype=torch.float32) for k, v in batch.items()}, box_y
 
 
+def _bin_scenes(rng, n):
+    """n clouds of 160 points in the pelvis frame: a table slab and the walls of a round bin
+    whose place on it varies; the place goal is the bin's centre (x, y), every step."""
+    table = rng.uniform([0.1, -0.4, 0.0], [0.8, 0.4, 0.02], size=(n, 128, 3))
+    centre = rng.uniform([0.25, -0.25], [0.65, 0.25], size=(n, 2))
+    angle = rng.uniform(0.0, 2 * np.pi, size=(n, 32))
+    walls = np.stack([0.1 * np.cos(angle), 0.1 * np.sin(angle), rng.uniform(0.1, 0.2, (n, 32))], -1)
+    walls[..., :2] += centre[:, None]
+    clouds = np.concatenate([table, walls], axis=1)
+    batch = {
+        "point_cloud": np.repeat(clouds[:, None], 2, axis=1),
+        "place_goal": np.repeat(centre[:, None], 8, axis=1),
+    }
+    return {k: torch.as_tensor(v, dtype=torch.float32) for k, v in batch.items()}, centre
+
+
+def test_the_keypoint_goal_loss_on_a_standing_task_teaches_the_keypoint_the_bin():
+    """With a batch's ``place_goal`` the loss is the first keypoint's squared planar
+    distance to it, whatever the commands say, and optimising it alone moves an attention
+    keypoint onto the bin as the bin moves."""
+    torch.manual_seed(0)
+    small = dict(down_dims=(16, 32, 64), step_embed_dim=16, horizon=8, n_action_steps=4)
+    planner = DP3Planner(
+        preset("cpu", encoder="equivdp3_attention", keypoint_goal_weight=1.0, **small), seed=0
+    )
+    rng = np.random.default_rng(0)
+    batch, _ = _bin_scenes(rng, 4)
+    batch["place_goal"][:, 1] = torch.tensor([0.4, 0.1])  # the current step's goal counts
+    keypoint = planner.encoder.keypoints(batch["point_cloud"][:, -1])[:, 0, :2]
+    expected = ((keypoint - torch.tensor([0.4, 0.1])) ** 2).mean()
+    torch.testing.assert_close(planner.keypoint_goal_loss(batch), expected, atol=1e-6, rtol=1e-5)
+
+    opt = torch.optim.Adam(planner.encoder.parameters(), lr=1e-2)
+    test, centre = _bin_scenes(np.random.default_rng(1), 64)
+
+    def held_out():  # the loss, and the least slope of keypoint on bin centre over x and y
+        with torch.no_grad():
+            planner.encoder.eval()
+            keypoint = planner.encoder.keypoints(test["point_cloud"][:, -1])[:, 0, :2].numpy()
+            loss = float(planner.keypoint_goal_loss(test))
+            planner.encoder.train()
+        return loss, min(np.polyfit(centre[:, j], keypoint[:, j], 1)[0] for j in range(2))
+
+    first, first_slope = held_out()  # the cloud's mean follows the bin a little
+    for _ in range(300):
+        loss = planner.keypoint_goal_loss(_bin_scenes(rng, 16)[0])
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    last, slope = held_out()
+    assert last < 0.5 * first and first_slope < 0.25 and slope > 0.45
+
+
 def test_the_keypoint_goal_loss_reads_the_goal_from_the_pelvis_and_teaches_the_keypoint():
     """The auxiliary loss compares the first keypoint with the current step's stance goal in
     the current pelvis frame, and optimising it alone moves that keypoint onto the goal as

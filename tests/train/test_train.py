@@ -259,6 +259,36 @@ def test_auto_precision_is_resolved_recorded_and_kept_on_resume(dataset, tmp_pat
     assert train(config(dataset, run, epochs=1, precision="auto"), resume=True) == run
 
 
+def test_the_keypoint_goal_loss_trains_on_a_standing_tasks_place_goal(tmp_path, monkeypatch):
+    """On a Task 2 store every window's ``place_goal`` is the mean of the two wrist commands
+    at the last step of its episode's carry (spec.PLACE_GOAL_SUBTASK); a store without
+    the 23-d command refuses the option before anything is written."""
+    kw = dict(encoder="equivdp3_attention", policy_overrides={**TINY, "keypoint_goal_weight": 1.0})
+    short = make_shapes_dataset(tmp_path / "s.zarr", n_episodes=8, task="pick_place")
+    with pytest.raises(TrainConfigError, match="23-d command"):
+        train(config(short, tmp_path / "a", **kw))
+    assert not (tmp_path / "a").exists()
+    store = make_shapes_dataset(
+        tmp_path / "p.zarr", n_episodes=8, length=40, action_dim=COMMAND_DIM, task="pick_place"
+    )
+    root = zarr.open_group(str(store), mode="r")
+    actions, ends = root["data/action"][:], root["meta/episode_ends"][:]
+    last = ends - 1  # the synthetic carry runs to the episode's end
+    wrists = actions[last][:, Command.LEFT_WRIST_POS] + actions[last][:, Command.RIGHT_WRIST_POS]
+    goals = {tuple(np.round(g, 5)) for g in wrists[:, :2] / 2}
+    seen = []
+    original = DP3Planner.keypoint_goal_loss
+
+    def spy(self, batch):
+        seen.append(batch["place_goal"][:, self.config.n_obs_steps - 1].clone())
+        return original(self, batch)
+
+    monkeypatch.setattr(DP3Planner, "keypoint_goal_loss", spy)
+    train(config(store, tmp_path / "run", epochs=1, **kw))
+    got = {tuple(np.round(g, 5)) for g in torch.cat(seen).numpy()}
+    assert got <= goals and len(got) > 1  # one goal per episode, each episode's own
+
+
 def test_the_keypoint_goal_loss_trains_on_stance_goals_with_the_world_flags(tmp_path, monkeypatch):
     """keypoint_goal_weight: the batches reach the auxiliary loss with each window's
     world-goal flags (so the carry's steps can be left out); a task without a stance goal

@@ -207,7 +207,7 @@ def _load(ds, episodes, policy_cfg) -> tuple[dict[str, np.ndarray], np.ndarray]:
     place = _place_subtask(ds.task)
     if policy_cfg.keypoint_goal_weight and place:
         goals, start = [], 0
-        for i, end in zip(episodes, ends):
+        for i, end in zip(episodes, ends, strict=True):
             last = start + np.flatnonzero(ds.step_subtasks(i) == place)[-1]
             wrists = arrays["action"][last, Command.LEFT_WRIST_POS]
             wrists = (wrists + arrays["action"][last, Command.RIGHT_WRIST_POS])[:2] / 2
