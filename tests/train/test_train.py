@@ -287,6 +287,13 @@ def test_the_keypoint_goal_loss_trains_on_a_standing_tasks_place_goal(tmp_path, 
     train(config(store, tmp_path / "run", epochs=1, **kw))
     got = {tuple(np.round(g, 5)) for g in torch.cat(seen).numpy()}
     assert got <= goals and len(got) > 1  # one goal per episode, each episode's own
+    meta = root.attrs.asdict()["episode_meta"]
+    for m in meta:
+        m["subtasks"] = [dict(span, name="lift") for span in m["subtasks"]]
+    zarr.open_group(str(store), mode="r+").attrs["episode_meta"] = meta
+    with pytest.raises(DatasetError, match="no 'carry' step"):
+        train(config(store, tmp_path / "b", **kw))
+    assert not (tmp_path / "b").exists()
 
 
 def test_the_keypoint_goal_loss_trains_on_stance_goals_with_the_world_flags(tmp_path, monkeypatch):

@@ -208,7 +208,14 @@ def _load(ds, episodes, policy_cfg) -> tuple[dict[str, np.ndarray], np.ndarray]:
     if policy_cfg.keypoint_goal_weight and place:
         goals, start = [], 0
         for i, end in zip(episodes, ends, strict=True):
-            last = start + np.flatnonzero(ds.step_subtasks(i) == place)[-1]
+            steps = np.flatnonzero(ds.step_subtasks(i) == place)
+            if not len(steps):
+                raise DatasetError(
+                    f"episode {i} has no {place!r} step, where policy.keypoint_goal_weight "
+                    f"reads its place goal (spec.PLACE_GOAL_SUBTASK)",
+                    array="episode_meta",
+                )
+            last = start + steps[-1]
             wrists = arrays["action"][last, Command.LEFT_WRIST_POS]
             wrists = (wrists + arrays["action"][last, Command.RIGHT_WRIST_POS])[:2] / 2
             goals.append(np.broadcast_to(wrists, (int(end) - start, 2)))
