@@ -18,6 +18,7 @@ AUTO_MIN_PARAMS = 20_000_000  # below this a U-Net is bound by per-op overhead, 
 
 CLOUD_NORMALISATIONS = ("none", "isotropic")
 GOAL_FRAMES = ("world", "pelvis", "subtask")  # goal_frame.py
+WRIST_FRAMES = ("pelvis", "place")  # goal_frame.py
 
 
 @dataclass
@@ -69,6 +70,11 @@ class PlannerConfig:
     # the window's current step, seen from the current pelvis, or on a standing task's place
     # goal (spec.PLACE_GOAL_SUBTASK; metres^2, x and y; planner.py)
     keypoint_goal_weight: float = 0.0
+    # beyond the paper, off by default: the frame of both wrists' x, y from a standing task's
+    # carry on (spec.PLACE_GOAL_SUBTASK), "pelvis" (as recorded) or "place" (relative to the
+    # place goal, which sampling reads off the first keypoint; a flag entry per planned step
+    # says which; goal_frame.py). Needs keypoint_goal_weight, which teaches that keypoint
+    wrist_frame: str = "pelvis"
 
     def __post_init__(self) -> None:
         self.down_dims = tuple(int(d) for d in self.down_dims)
@@ -140,6 +146,20 @@ class PlannerConfig:
                 "keypoint_goal_weight compares a keypoint with a goal in metres; it needs "
                 "cloud_normalisation='none'"
             )
+        if self.wrist_frame not in WRIST_FRAMES:
+            raise PolicyConfigError(
+                f"wrist_frame must be one of {WRIST_FRAMES}, got {self.wrist_frame!r}"
+            )
+        if self.wrist_frame == "place" and not self.keypoint_goal_weight:
+            raise PolicyConfigError(
+                "wrist_frame='place' samples the wrists relative to the first keypoint; it "
+                "needs keypoint_goal_weight > 0 to teach that keypoint the place goal"
+            )
+        if self.wrist_frame == "place" and self.goal_frame == "subtask":
+            raise PolicyConfigError(
+                "wrist_frame='place' (a standing task) and goal_frame='subtask' (a stance "
+                "task) each plan a flag entry; choose one"
+            )
         if self.cloud_normalisation not in CLOUD_NORMALISATIONS:
             raise PolicyConfigError(
                 f"cloud_normalisation must be one of {CLOUD_NORMALISATIONS}, got "
@@ -148,9 +168,9 @@ class PlannerConfig:
 
     @property
     def planned_dim(self) -> int:
-        """Entries per planned step: the command, and for ``goal_frame="subtask"`` the
-        flag saying which frame its goal is in (goal_frame.py)."""
-        return self.action_dim + (self.goal_frame == "subtask")
+        """Entries per planned step: the command, and for ``goal_frame="subtask"`` or
+        ``wrist_frame="place"`` the flag saying which frame it is in (goal_frame.py)."""
+        return self.action_dim + (self.goal_frame == "subtask" or self.wrist_frame == "place")
 
     @property
     def action_start(self) -> int:

@@ -18,6 +18,15 @@ denoised window, so the planner decides the phase from what it observes, and ``s
 reads the frame of each step from its own flag. Measured, it is not the default: near the
 box the relative goal falls inside the stance tracker's stop tolerance and the robot stalls
 (docs/results/task1-long-subtask).
+
+``PlannerConfig.wrist_frame="place"`` does the same for the wrists of a task that stands
+(Task 2): from the carry on (the window's ``place_frame`` flags, 1 there), both wrists' x, y
+are planned relative to the place goal, elsewhere as recorded, with the flag appended.
+Training subtracts the demo's own goal (``place_goal``); ``sample`` adds the first keypoint
+of the current cloud, which ``keypoint_goal_weight`` teaches to lie on that goal. Why: the
+carry's targets are the bin's place plus an offset the demos share, so the U-Net need not
+learn to read a position out of its conditioning; that is left to an equivariant point
+(an equivariant action head for the carry, the paper's own future work).
 """
 
 from __future__ import annotations
@@ -68,3 +77,32 @@ def from_planned(planned: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
     world goals: a step's goal is read as world where its flag is above one half."""
     action, flag = planned[..., :-1], planned[..., -1:]
     return torch.where(flag > 0.5, action, goal_to_world(action, state))
+
+
+WRIST_XY = [Command.LEFT_WRIST_POS.start, Command.LEFT_WRIST_POS.start + 1]
+WRIST_XY += [Command.RIGHT_WRIST_POS.start, Command.RIGHT_WRIST_POS.start + 1]
+
+
+def _shift_wrists(action: torch.Tensor, flag: torch.Tensor, goal: torch.Tensor, sign: float):
+    """action (B, H, A) with ``sign * goal`` (B, H, 2) added to both wrists' x, y where
+    flag (B, H, 1) is above one half (a copy)."""
+    out = action.clone()
+    shift = torch.where(flag > 0.5, sign * goal.to(action.dtype), torch.zeros_like(goal))
+    out[..., WRIST_XY] = action[..., WRIST_XY] + shift.repeat(1, 1, 2)
+    return out
+
+
+def wrists_to_place(action: torch.Tensor, place: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+    """``wrist_frame="place"``: action (B, H, A), place (B, H) 1 from the carry on, goal
+    (B, H, 2) -> (B, H, A + 1), the flagged steps' wrist x, y relative to the goal and the
+    flag appended."""
+    flag = place.to(action.dtype)[..., None]
+    return torch.cat([_shift_wrists(action, flag, goal, -1.0), flag], dim=-1)
+
+
+def wrists_from_place(planned: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+    """The inverse of ``wrists_to_place`` for a sampled window (B, H, A + 1) and a goal
+    (B, 2) -> (B, H, A): a step's wrists are read as relative where its flag is above one
+    half."""
+    action, flag = planned[..., :-1], planned[..., -1:]
+    return _shift_wrists(action, flag, goal[:, None].expand(-1, action.shape[1], -1), 1.0)

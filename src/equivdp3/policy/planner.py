@@ -35,7 +35,14 @@ from equivdp3.machine import cache_dir, cpu_info, has_bf16_units
 from equivdp3.policy.config import AUTO_MIN_PARAMS, PlannerConfig
 from equivdp3.policy.exceptions import CheckpointMismatch, InvalidObservation, PolicyConfigError
 from equivdp3.policy.fast import cast_inputs, int8_available, path_copy, time_paths
-from equivdp3.policy.goal_frame import from_planned, goal_to_pelvis, goal_to_world, to_planned
+from equivdp3.policy.goal_frame import (
+    from_planned,
+    goal_to_pelvis,
+    goal_to_world,
+    to_planned,
+    wrists_from_place,
+    wrists_to_place,
+)
 from equivdp3.policy.normalizer import IsotropicScale, MinMaxNormalizer
 from equivdp3.policy.unet import ConditionalUnet1D
 from equivdp3.spec import PRECISIONS, Command
@@ -262,8 +269,16 @@ class DP3Planner(nn.Module):
 
     def planner_actions(self, batch: Mapping[str, torch.Tensor]) -> torch.Tensor:
         """A batch's actions (B, H, A) as the planner predicts them, from their observed
-        states (B, T_obs, S): as recorded unless ``goal_frame`` says otherwise ("subtask"
-        also needs the batch's ``world_goal`` flags (B, H) and adds an entry, goal_frame.py)."""
+        states (B, T_obs, S): as recorded unless ``goal_frame`` or ``wrist_frame`` says
+        otherwise ("subtask" also needs the batch's ``world_goal`` flags (B, H), "place" its
+        ``place_frame`` flags and ``place_goal``; each adds an entry, goal_frame.py)."""
+        if self.config.wrist_frame == "place":
+            if "place_frame" not in batch or "place_goal" not in batch:
+                raise PolicyConfigError(
+                    "wrist_frame='place' trains on each step's place_frame flag and place "
+                    "goal; the batch has none (the training loop adds them from the store)"
+                )
+            return wrists_to_place(batch["action"], batch["place_frame"], batch["place_goal"])
         frame = self.config.goal_frame
         if frame == "pelvis":
             return goal_to_pelvis(batch["action"], batch["state"])
@@ -406,6 +421,9 @@ class DP3Planner(nn.Module):
             x = goal_to_world(x, state)
         elif c.goal_frame == "subtask":
             x = from_planned(x, state)
+        if c.wrist_frame == "place":
+            goal = self.encoder.keypoints(points[:, -1].to(self.device))[:, 0, :2]
+            x = wrists_from_place(x, goal.to(x.dtype))
         if c.action_deadband:
             x = apply_deadband(x, torch.tensor(c.action_deadband, dtype=x.dtype, device=x.device))
         self.train(was_training)

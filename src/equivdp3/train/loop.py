@@ -202,11 +202,12 @@ def _load(ds, episodes, policy_cfg) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """The episodes' arrays, with each step's ``world_goal`` flag for ``goal_frame="subtask"``
     and a stance task's ``keypoint_goal_weight`` (1 in the task's ``world_goal_subtasks``),
     or a standing task's ``place_goal`` (x, y; every step of an episode holds the mean of
-    the wrist commands at the last step of its ``PLACE_GOAL_SUBTASK``)."""
+    the wrist commands at the last step of its ``PLACE_GOAL_SUBTASK``) and, for
+    ``wrist_frame="place"``, each step's ``place_frame`` flag (1 from that subtask on)."""
     arrays, ends = ds.load(episodes)
     place = _place_subtask(ds.task)
     if policy_cfg.keypoint_goal_weight and place:
-        goals, start = [], 0
+        goals, frames, start = [], [], 0
         for i, end in zip(episodes, ends, strict=True):
             steps = np.flatnonzero(ds.step_subtasks(i) == place)
             if not len(steps):
@@ -219,8 +220,11 @@ def _load(ds, episodes, policy_cfg) -> tuple[dict[str, np.ndarray], np.ndarray]:
             wrists = arrays["action"][last, Command.LEFT_WRIST_POS]
             wrists = (wrists + arrays["action"][last, Command.RIGHT_WRIST_POS])[:2] / 2
             goals.append(np.broadcast_to(wrists, (int(end) - start, 2)))
+            frames.append(np.arange(int(end) - start) >= steps[0])
             start = int(end)
         arrays["place_goal"] = np.concatenate(goals).astype(np.float32)
+        if policy_cfg.wrist_frame == "place":
+            arrays["place_frame"] = np.concatenate(frames).astype(np.float32)
     elif policy_cfg.goal_frame == "subtask" or policy_cfg.keypoint_goal_weight:
         world = TASK_SPECS[ds.task].world_goal_subtasks
         arrays["world_goal"] = np.concatenate(
@@ -276,6 +280,13 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
                 f"policy.keypoint_goal_weight reads the place goal off the {COMMAND_DIM}-d "
                 f"command's wrists; {cfg.dataset} holds {ds.action_dim}-d actions"
             )
+    if policy_cfg.wrist_frame == "place" and (
+        base_command == "stance" or not _place_subtask(ds.task)
+    ):
+        raise TrainConfigError(
+            f"policy.wrist_frame='place' plans the wrists relative to a standing task's place "
+            f"goal (spec.PLACE_GOAL_SUBTASK); {ds.task} is not one"
+        )
     if policy_cfg.goal_frame == "subtask" and not TASK_SPECS[ds.task].world_goal_subtasks:
         raise TrainConfigError(
             f"policy.goal_frame='subtask' keeps the goal in the world in the task's "
