@@ -1,6 +1,6 @@
 """The pelvis-relative stance goal (policy/goal_frame.py): exact inverse, known values, the
 property it exists for (moving robot and goal together leaves the relative goal unchanged),
-and the per-step mix of the "subtask" frame."""
+the per-step mix of the "subtask" frame, and the wrists' "place" frame."""
 
 from __future__ import annotations
 
@@ -9,7 +9,14 @@ import math
 import numpy as np
 import torch
 
-from equivdp3.policy.goal_frame import from_planned, goal_to_pelvis, goal_to_world, to_planned
+from equivdp3.policy.goal_frame import (
+    from_planned,
+    goal_to_pelvis,
+    goal_to_world,
+    to_planned,
+    wrists_from_place,
+    wrists_to_place,
+)
 from equivdp3.spec import COMMAND_DIM, STATE_DIM, Command, State
 
 
@@ -83,3 +90,32 @@ def test_the_subtask_frame_keeps_flagged_goals_in_the_world_and_inverts_exactly(
     assert torch.equal(planned[..., :-1][~world], relative[~world])
     assert not torch.allclose(relative[~world], action[~world])
     torch.testing.assert_close(from_planned(planned, state), action, atol=1e-12, rtol=0)
+
+
+def test_the_place_frame_moves_only_the_flagged_wrists_xy_and_inverts_exactly():
+    """From the carry on both wrists' x, y are relative to the episode's place goal, every
+    other entry as recorded; the same goal given back restores the command, and moving the
+    bin and the carry together leaves the planned window unchanged."""
+    g = torch.Generator().manual_seed(3)
+    action = torch.randn(4, 16, COMMAND_DIM, generator=g, dtype=torch.float64)
+    goal = torch.rand(4, 2, generator=g, dtype=torch.float64)
+    place = torch.zeros(4, 16)
+    place[:, 9:] = 1.0
+    planned = wrists_to_place(action, place, goal[:, None].expand(-1, 16, -1))
+    assert planned.shape == (4, 16, COMMAND_DIM + 1)
+    torch.testing.assert_close(planned[..., -1], place.double())
+    for wrist in (Command.LEFT_WRIST_POS, Command.RIGHT_WRIST_POS):
+        xy = slice(wrist.start, wrist.start + 2)
+        torch.testing.assert_close(planned[:, 9:, xy], action[:, 9:, xy] - goal[:, None])
+    kept = torch.ones(COMMAND_DIM, dtype=torch.bool)
+    kept[[Command.LEFT_WRIST_POS.start, Command.LEFT_WRIST_POS.start + 1]] = False
+    kept[[Command.RIGHT_WRIST_POS.start, Command.RIGHT_WRIST_POS.start + 1]] = False
+    assert torch.equal(planned[:, 9:, :-1][..., kept], action[:, 9:][..., kept])
+    assert torch.equal(planned[:, :9, :-1], action[:, :9])
+    torch.testing.assert_close(wrists_from_place(planned, goal), action, atol=1e-12, rtol=0)
+    shift = torch.tensor([0.05, -0.1], dtype=torch.float64)
+    carried = action.clone()
+    for wrist in (Command.LEFT_WRIST_POS, Command.RIGHT_WRIST_POS):
+        carried[:, 9:, wrist.start : wrist.start + 2] += shift
+    again = wrists_to_place(carried, place, (goal + shift)[:, None].expand(-1, 16, -1))
+    torch.testing.assert_close(again, planned, atol=1e-12, rtol=0)

@@ -501,6 +501,45 @@ def test_the_keypoint_goal_loss_on_a_standing_task_teaches_the_keypoint_the_bin(
     assert last < 0.5 * first and first_slope < 0.25 and slope > 0.45
 
 
+def test_the_place_frame_plans_the_carry_relative_to_the_first_keypoint(monkeypatch):
+    """``wrist_frame="place"``: settings that cannot work are refused; the planned window
+    has the flag entry; training needs the batch's place flags and goals; and sampling adds
+    the first keypoint of the current cloud to the flagged steps' wrist x, y only."""
+    from equivdp3.policy.goal_frame import WRIST_XY
+    from equivdp3.spec import COMMAND_DIM
+
+    with pytest.raises(PolicyConfigError, match="wrist_frame"):
+        preset("cpu", wrist_frame="bin")
+    with pytest.raises(PolicyConfigError, match="keypoint_goal_weight"):
+        preset("cpu", wrist_frame="place")
+    with pytest.raises(PolicyConfigError, match="choose one"):
+        preset("cpu", wrist_frame="place", keypoint_goal_weight=1.0, goal_frame="subtask")
+    torch.manual_seed(0)
+    small = dict(TINY, action_dim=COMMAND_DIM, horizon=8, n_action_steps=4)
+    cfg = preset(
+        "cpu", encoder="equivdp3_attention", keypoint_goal_weight=1.0, wrist_frame="place", **small
+    )
+    assert cfg.planned_dim == COMMAND_DIM + 1
+    planner = DP3Planner(cfg, seed=0)
+    points, state = torch.randn(2, 2, 32, 3), torch.randn(2, 2, 5)
+    batch = {"point_cloud": points, "state": state, "action": torch.randn(2, 8, COMMAND_DIM)}
+    with pytest.raises(PolicyConfigError, match="place_frame"):
+        planner.planner_actions(batch)
+    window = torch.rand(2, 8, COMMAND_DIM + 1) * 2 - 1
+    window[..., -1] = torch.tensor([0.0] * 4 + [1.0] * 4)  # the carry from step 4 on
+    monkeypatch.setattr(planner, "denoise", lambda cond, noise: window.clone())
+    monkeypatch.setattr(planner.action_normalizer, "unnormalize", lambda x: x)
+    sampled = planner.sample(points, state, return_window=True)
+    keypoint = planner.encoder.keypoints(points[:, -1])[:, 0, :2]
+    assert sampled.shape == (2, 8, COMMAND_DIM)
+    torch.testing.assert_close(sampled[:, :4], window[:, :4, :-1])
+    torch.testing.assert_close(
+        sampled[:, 4:, WRIST_XY], window[:, 4:, WRIST_XY] + keypoint.repeat(1, 2)[:, None]
+    )
+    others = [i for i in range(COMMAND_DIM) if i not in WRIST_XY]
+    torch.testing.assert_close(sampled[:, 4:, others], window[:, 4:, others])
+
+
 def test_the_keypoint_goal_loss_reads_the_goal_from_the_pelvis_and_teaches_the_keypoint():
     """The auxiliary loss compares the first keypoint with the current step's stance goal in
     the current pelvis frame, and optimising it alone moves that keypoint onto the goal as

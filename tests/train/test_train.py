@@ -296,6 +296,51 @@ def test_the_keypoint_goal_loss_trains_on_a_standing_tasks_place_goal(tmp_path, 
     assert not (tmp_path / "b").exists()
 
 
+def test_the_place_frame_trains_on_flags_from_the_carry_on(tmp_path, monkeypatch):
+    """``wrist_frame="place"``: every window reaches the planner with ``place_frame`` flags
+    that are 1 exactly from its episode's carry on, and the goals beside them; a stance task
+    refuses the option before anything is written."""
+    over = {**TINY, "keypoint_goal_weight": 1.0, "wrist_frame": "place"}
+    kw = dict(encoder="equivdp3_attention", policy_overrides=over)
+    stance = make_shapes_dataset(
+        tmp_path / "g.zarr",
+        n_episodes=8,
+        length=40,
+        action_dim=COMMAND_DIM,
+        state_dim=STATE_DIM,
+        task="loco_manip_stance",
+    )
+    with pytest.raises(TrainConfigError, match="wrist_frame"):
+        train(config(stance, tmp_path / "a", **kw))
+    assert not (tmp_path / "a").exists()
+    store = make_shapes_dataset(
+        tmp_path / "p.zarr", n_episodes=8, length=40, action_dim=COMMAND_DIM, task="pick_place"
+    )
+    seen = []
+    original = DP3Planner.planner_actions
+
+    def spy(self, batch):
+        seen.append((batch["action"].clone(), batch["place_frame"].clone()))
+        return original(self, batch)
+
+    monkeypatch.setattr(DP3Planner, "planner_actions", spy)
+    run = train(config(store, tmp_path / "run", epochs=1, **kw))
+    assert DP3Planner.from_pretrained(run / "policy").config.wrist_frame == "place"
+    root = zarr.open_group(str(store), mode="r")
+    actions = root["data/action"][:]
+    carry = np.zeros(len(actions), dtype=bool)  # the synthetic carry: each episode's 2nd half
+    for end in root["meta/episode_ends"][:]:
+        carry[end - 20 : end] = True
+    rows = {tuple(np.round(a, 6)): c for a, c in zip(actions, carry, strict=True)}
+    flags = [
+        (rows[tuple(np.round(a, 6))], bool(f > 0.5))
+        for actions_b, flags_b in seen
+        for a, f in zip(actions_b.reshape(-1, COMMAND_DIM).numpy(), flags_b.reshape(-1))
+    ]
+    assert flags and all(want == got for want, got in flags)
+    assert {got for _, got in flags} == {True, False}
+
+
 def test_the_keypoint_goal_loss_trains_on_stance_goals_with_the_world_flags(tmp_path, monkeypatch):
     """keypoint_goal_weight: the batches reach the auxiliary loss with each window's
     world-goal flags (so the carry's steps can be left out); a task without a stance goal
