@@ -335,7 +335,9 @@ def test_the_place_frame_trains_on_flags_from_the_carry_on(tmp_path, monkeypatch
     flags = [
         (rows[tuple(np.round(a, 6))], bool(f > 0.5))
         for actions_b, flags_b in seen
-        for a, f in zip(actions_b.reshape(-1, COMMAND_DIM).numpy(), flags_b.reshape(-1))
+        for a, f in zip(
+            actions_b.reshape(-1, COMMAND_DIM).numpy(), flags_b.reshape(-1), strict=True
+        )
     ]
     assert flags and all(want == got for want, got in flags)
     assert {got for _, got in flags} == {True, False}
