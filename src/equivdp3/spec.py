@@ -180,6 +180,12 @@ TASK_SPECS: dict[str, TaskSpec] = {
             "stance commands, box along a 1.3 m shelf",
             "make_loco_manip_long",
         ),
+        _task1_stance(
+            "loco_manip_deep",
+            "Task 1 deep",
+            "stance commands, the long shelf at a distance drawn per episode",
+            "make_loco_manip_deep",
+        ),
     )
 }
 # the one list of names every layer validates against

@@ -118,3 +118,15 @@ def test_expert_solves_most_episodes_at_either_end_of_the_long_shelf(box_y):
     whole range (README)."""
     wins = [_expert_episode("loco_manip_long", seed, box_y=(box_y, box_y))[1] for seed in range(5)]
     assert sum(info["success"] for info in wins) >= 3, wins
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("box_x", [0.50, 1.00])
+def test_expert_solves_the_deep_variant_at_the_near_and_far_shelf(box_x):
+    """``loco_manip_deep``: the shelf at either end of its distances, the box at the far end
+    of the shelf from the robot's line, seeds 0-2."""
+    wins = [
+        _expert_episode("loco_manip_deep", seed, box_x=(box_x, box_x), box_y=(0.63, 0.63))[1]
+        for seed in range(3)
+    ]
+    assert sum(info["success"] for info in wins) >= 2, wins

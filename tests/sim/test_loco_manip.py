@@ -206,3 +206,39 @@ def test_stance_commands_hold_and_walk_to_a_pelvis_goal():
         assert abs(tf.wrap_angle(pose[2] - reached[2])) < 0.15
     finally:
         env.close()
+
+
+@pytest.mark.parametrize("corner", [(0, 0), (1, 1), (1, 0)])
+def test_the_deep_shelf_carries_the_box_and_keeps_it_in_view(corner):
+    """``loco_manip_deep``: the shelf stands wherever the box's x is drawn, with the box on it
+    as on the fixed shelf, and the start cloud still holds the box at the far corners."""
+    from equivdp3.sim.tasks.loco_manip import LocoManipDeepConfig
+
+    c = LocoManipDeepConfig()
+    x, y = c.box_x[corner[0]], c.box_y[corner[1]]
+    e = sim.make("loco_manip_deep", condition="id", box_x=(x, x), box_y=(y, y))
+    obs, _ = e.reset(seed=0)
+    top = e.model.geom("table_top")
+    shelf = e.data.geom_xpos[top.id]
+    assert shelf[0] == pytest.approx(x + c.shelf_behind_box)
+    front_edge = shelf[0] - top.size[0]
+    assert front_edge < x - c.box_size[0] / 2  # the box's front face is on the shelf
+    priv = e.privileged()
+    box = (tf.inv_T(priv["world_T_pelvis"]) @ priv["world_T_box_upright"])[:3, 3]
+    on_box = np.all(np.abs(obs["point_cloud"][:, :2] - box[:2]) < [0.12, 0.14], axis=1)
+    assert on_box.sum() > 100, on_box.sum()
+    e.close()
+
+
+def test_the_deep_shelf_is_drawn_per_episode_and_refuses_an_overhang():
+    from equivdp3.sim.tasks.loco_manip import LocoManipDeepConfig
+
+    e = sim.make("loco_manip_deep", condition="id")
+    xs = []
+    for seed in range(4):
+        e.reset(seed=seed, capture_cloud=False)
+        xs.append(e.data.geom_xpos[e.model.geom("table_top").id][0])
+    e.close()
+    assert np.ptp(xs) > 0.05
+    with pytest.raises(InvalidConfig, match="overhangs"):
+        LocoManipDeepConfig(shelf_behind_box=0.2)

@@ -32,6 +32,7 @@ BOX_BODY = "box"
 BOX_GEOM = "box_geom"
 BIN_BODY = "bin"
 TABLE_GEOM = "table_top"
+TABLE_BODY = "table"  # only where the table moves per episode (add_table(movable=True))
 FLOOR_GEOM = "floor"
 MAIN_LIGHT = "main_light"
 
@@ -171,13 +172,21 @@ def _add_environment(spec) -> None:
     spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
 
 
-def add_table(spec, *, center_xy, size_xy, height: float, thickness: float = 0.05) -> None:
+def add_table(
+    spec, *, center_xy, size_xy, height: float, thickness: float = 0.05, movable: bool = False
+) -> None:
     """A static table: a top slab whose upper face is at ``height`` on four legs; the legs
-    block the robot's body only (the box never reaches them on a successful episode)."""
+    block the robot's body only (the box never reaches them on a successful episode).
+    ``movable``: the geoms hang on a jointless body ``TABLE_BODY`` at the table's centre, so
+    a task can move the table per episode through ``model.body_pos``."""
     import mujoco
 
-    world = spec.worldbody
     cx, cy = center_xy
+    if movable:
+        world = spec.worldbody.add_body(name=TABLE_BODY, pos=[cx, cy, 0.0])
+        cx = cy = 0.0
+    else:
+        world = spec.worldbody
     hx, hy = size_xy[0] / 2, size_xy[1] / 2
     world.add_geom(
         name=TABLE_GEOM,

@@ -29,7 +29,12 @@ averaged stance tolerate the middle 27 cm of that (where the blind control place
 docs/results/task1-wide-b10/box_positions.txt), so
 ``loco_manip_long`` stretches the shelf to 1.30 m and draws the box's y from +-45 cm: at its
 ends the box centre is 0.45 m to the side of the start pose and still wholly in the head
-camera's view (more than 100 of the 1024 points, tests/sim).
+camera's view (more than 100 of the 1024 points, tests/sim). A blind planner committed to
+one place still gets the boxes within about 17.5 cm of it along the shelf, and with five
+demonstrations it placed 16-28 % there (docs/results/task1-long-baselines), so
+``loco_manip_deep`` also draws how far ahead the shelf stands: the box's x (and the shelf
+with it) from 0.50 to 1.00 m instead of 0.54-0.62 m. The grasp tolerates the expert
+believing the box 10 cm nearer or 5 cm farther than it is (docs/results/task1-deep).
 
 The bin is 0.30 m deep: the G1's wrists cannot reach below about the pelvis height in front of
 the body, and the locomotion policy has no base-height input (the base-height command is
@@ -122,6 +127,25 @@ class LocoManipLongConfig(LocoManipWideConfig):
     box_y: tuple[float, float] = (-0.27, 0.63)
 
 
+@dataclass(frozen=True)
+class LocoManipDeepConfig(LocoManipLongConfig):
+    """Task 1 on the long shelf, the shelf itself drawn per episode between 0.50 and 1.00 m
+    ahead (module doc): the box keeps its place on the shelf (``shelf_behind_box``) and the
+    shelf's distance is the box's x."""
+
+    box_x: tuple[float, float] = (0.50, 1.00)
+    shelf_behind_box: float = 0.10  # the shelf's centre this far beyond the box's in x
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        front = self.shelf_size_xy[0] / 2 - self.shelf_behind_box
+        if not self.box_size[0] / 2 <= front:
+            raise InvalidConfig(
+                f"LocoManipDeepConfig: the box overhangs the shelf's front edge "
+                f"(shelf_behind_box {self.shelf_behind_box})"
+            )
+
+
 class LocoManipEnv(BoxInBinEnv):
     """``equivdp3.sim.make("loco_manip", condition=...)``."""
 
@@ -129,6 +153,7 @@ class LocoManipEnv(BoxInBinEnv):
     CONFIG = LocoManipConfig
     SUBGOALS = TASK_SPECS["loco_manip"].subgoals
     LIFT_SUBGOAL = "sg2"
+    SHELF_FOLLOWS_BOX = False  # loco_manip_deep: the shelf moves with the box's x
 
     def __init__(self, config: LocoManipConfig | None = None, condition: str = "id") -> None:
         from equivdp3.robot.locomotion import LocomotionConfig, LocomotionController
@@ -158,7 +183,11 @@ class LocoManipEnv(BoxInBinEnv):
     def build_scene(self, spec) -> None:
         c = self.task_config
         scene.add_table(
-            spec, center_xy=c.shelf_center_xy, size_xy=c.shelf_size_xy, height=c.shelf_height
+            spec,
+            center_xy=c.shelf_center_xy,
+            size_xy=c.shelf_size_xy,
+            height=c.shelf_height,
+            movable=self.SHELF_FOLLOWS_BOX,
         )
         scene.add_box(spec, size=c.box_size, mass=float(np.mean(c.box_mass)), contact=c.env.contact)
         scene.add_bin(
@@ -175,6 +204,9 @@ class LocoManipEnv(BoxInBinEnv):
 
         c = self.task_config
         info = self._place_box(rng, conditions, self._box_start_z)
+        if self.SHELF_FOLLOWS_BOX:
+            shelf = self.model.body(scene.TABLE_BODY).id
+            self.model.body_pos[shelf][0] = info["box_start"][0] + c.shelf_behind_box
         stand_on_floor(self.model, self.data, self._base_qadr, c.robot_xy, c.robot_yaw)
         self._lifted = False
         if self._stance is not None:
@@ -249,6 +281,15 @@ class LocoManipLongEnv(LocoManipStanceEnv):
     CONFIG = LocoManipLongConfig
 
 
+class LocoManipDeepEnv(LocoManipStanceEnv):
+    """``equivdp3.sim.make("loco_manip_deep", condition=...)``: the long shelf at a distance
+    drawn per episode (module doc)."""
+
+    task = "loco_manip_deep"
+    CONFIG = LocoManipDeepConfig
+    SHELF_FOLLOWS_BOX = True
+
+
 def make_loco_manip_stance(condition: str = "id", **options) -> LocoManipStanceEnv:
     """Factory for ``sim.make``: as ``make_loco_manip``, with stance commands."""
     return make_task_env(LocoManipStanceEnv, LocoManipConfig, condition, options)
@@ -269,3 +310,8 @@ def make_loco_manip(condition: str = "id", **options) -> LocoManipEnv:
     ``contact`` (a ContactConfig or a preset name) and the other EnvConfig fields go to its
     EnvConfig."""
     return make_task_env(LocoManipEnv, LocoManipConfig, condition, options)
+
+
+def make_loco_manip_deep(condition: str = "id", **options) -> LocoManipDeepEnv:
+    """Factory for ``sim.make``: as ``make_loco_manip_long``, the shelf's distance drawn too."""
+    return make_task_env(LocoManipDeepEnv, LocoManipDeepConfig, condition, options)
