@@ -6,7 +6,9 @@ For the Task 1 variants whose box moves along the shelf (the results folders tha
 their episodes' box positions from this script's output). Each ID episode's box is read
 back from its logged scene seed (``env.reset(seed)`` draws the same scene); with ``--store``
 (the MimicGen store the runs trained on, rebuilt by the folder's ``equivdp3 generate``
-command) the training demos' boxes of each run are listed too.
+command) the training demos' boxes of each run are listed too. ``--x-bands N`` (for
+``loco_manip_deep``, whose shelf's distance is drawn too) adds each placed box's x and the
+episodes placed per band of N equal bands over the box's x range.
 """
 
 from __future__ import annotations
@@ -20,15 +22,21 @@ from equivdp3 import sim
 FAR = 0.25  # metres: "beyond" in the README's reading
 
 
-def box_y(env, seed: int) -> float:
+def box_xy(env, seed: int) -> tuple[float, float]:
     env.reset(seed=seed, capture_cloud=False)
-    return round(float(env.episode_meta["box_start"][1]), 3)
+    x, y = env.episode_meta["box_start"][:2]
+    return round(float(x), 3), round(float(y), 3)
+
+
+def box_y(env, seed: int) -> float:
+    return box_xy(env, seed)[1]
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", type=Path)
     ap.add_argument("--store", type=Path, default=None)
+    ap.add_argument("--x-bands", type=int, default=0)
     args = ap.parse_args()
     envs: dict[str, object] = {}
     demo_meta = None
@@ -61,7 +69,22 @@ def main() -> None:
             split = json.loads((run / "split.json").read_text())
             seeds = [int(demo_meta[i]["seed"]) for i in split["budget"]]
             print(f"training demos' box y: {sorted(box_y(env, s) for s in seeds)}")
+        if args.x_bands:
+            print_x(env, rows, args.x_bands)
         print()
+
+
+def print_x(env, rows: list[dict], bands: int) -> None:
+    """Each placed box's (x, y), and the episodes placed per band of the box's x range."""
+    xy = [box_xy(env, r["seed"]) for r in rows]
+    placed = [p for p, r in zip(xy, rows, strict=True) if r["end_stage"] == "placed"]
+    print(f"placed (x, y): {sorted(placed)}")
+    lo, hi = env.task_config.box_x
+    edges = [lo + (hi - lo) * k / bands for k in range(bands + 1)]
+    for a, b in zip(edges, edges[1:], strict=False):
+        inside = [r for (x, _), r in zip(xy, rows, strict=True) if a <= x <= b]
+        won = sum(r["end_stage"] == "placed" for r in inside)
+        print(f"box x {a:.3f}-{b:.3f} m: placed {won} of {len(inside)}")
 
 
 if __name__ == "__main__":

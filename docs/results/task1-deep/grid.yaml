@@ -1,5 +1,5 @@
 # Beyond the paper: Task 1 deep (loco_manip_deep: the 1.3 m shelf of loco_manip_long standing
-# 0.50-0.85 m ahead, drawn per episode with the box's x). EquivDP3 with attention keypoints
+# 0.50-1.00 m ahead, drawn per episode with the box's x). EquivDP3 with attention keypoints
 # (the best Task 1 long recipe on main) at budget 10, 50 seeded ID episodes, on 40 MimicGen
 # demos from 1 expert source, the cpu recipe (3000 gradient steps of batch 16 at lr 1e-3).
 name: task1-deep

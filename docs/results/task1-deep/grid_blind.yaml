@@ -1,5 +1,5 @@
 # The blind control on Task 1 deep (loco_manip_deep: the 1.3 m shelf of loco_manip_long
-# standing 0.50-0.85 m ahead, drawn per episode with the box's x) at budgets 5 and 10,
+# standing 0.50-1.00 m ahead, drawn per episode with the box's x) at budgets 5 and 10,
 # training seeds 42 and 43, 50 seeded ID episodes each, on the store and recipe of grid.yaml.
 name: task1-deep-blind
 preset: cpu

@@ -50,14 +50,11 @@ def summary(paths: list[str]) -> None:
         )
 
 
-def main() -> None:
-    if sys.argv[1] == "summary":
-        summary(sys.argv[2:])
-        return
+def records(run: str, n: int, steps: int, task: str = "loco_manip_long"):
+    """One record per episode (the module doc); ../task1-deep reads them for its task."""
     torch.set_num_threads(1)
-    run, n, steps = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
     planner = DP3Planner.from_pretrained(f"{run}/policy")
-    env = sim.make("loco_manip_long", condition="id")
+    env = sim.make(task, condition="id")
     for episode in range(n):
         seeds = episode_seeds(0, episode)
         seed_policy(planner, seeds.planner)
@@ -76,19 +73,22 @@ def main() -> None:
         ideal = tf.planar_from_frame(np.array([-STANCE, 0.0, 0.0]), box[0])
         goal = np.array(rec.goals[steps - 1])
         err = tf.planar_in_frame(goal[None], ideal)[0]
-        print(
-            json.dumps(
-                {
-                    "episode": episode,
-                    "box_offset": round(float(box[0][1] - ROBOT_LINE), 3),
-                    "box_yaw": round(float(box[0][2]), 3),
-                    "stance_y_offset": round(float(ideal[1] - ROBOT_LINE), 3),
-                    "goal_y_offset": round(float(goal[1] - ROBOT_LINE), 3),
-                    "goal_err": np.round(err, 3).tolist(),
-                }
-            ),
-            flush=True,
-        )
+        yield {
+            "episode": episode,
+            "box_offset": round(float(box[0][1] - ROBOT_LINE), 3),
+            "box_yaw": round(float(box[0][2]), 3),
+            "stance_y_offset": round(float(ideal[1] - ROBOT_LINE), 3),
+            "goal_y_offset": round(float(goal[1] - ROBOT_LINE), 3),
+            "goal_err": np.round(err, 3).tolist(),
+        }
+
+
+def main() -> None:
+    if sys.argv[1] == "summary":
+        summary(sys.argv[2:])
+        return
+    for record in records(sys.argv[1], int(sys.argv[2]), int(sys.argv[3])):
+        print(json.dumps(record), flush=True)
 
 
 if __name__ == "__main__":
