@@ -51,7 +51,8 @@ def main() -> None:
         if task not in envs:
             envs[task] = sim.make(task, condition="id")
         env = envs[task]
-        ys = [(box_y(env, r["seed"]), r["end_stage"]) for r in rows]
+        xy = [box_xy(env, r["seed"]) for r in rows]
+        ys = [(y, r["end_stage"]) for (_, y), r in zip(xy, rows, strict=True)]
         lifted = sorted(
             y for (y, _), r in zip(ys, rows, strict=True) if r["subgoals"]["sg2"] is not None
         )
@@ -70,16 +71,15 @@ def main() -> None:
             seeds = [int(demo_meta[i]["seed"]) for i in split["budget"]]
             print(f"training demos' box y: {sorted(box_y(env, s) for s in seeds)}")
         if args.x_bands:
-            print_x(env, rows, args.x_bands)
+            print_x(env.task_config.box_x, xy, rows, args.x_bands)
         print()
 
 
-def print_x(env, rows: list[dict], bands: int) -> None:
+def print_x(box_x, xy: list, rows: list[dict], bands: int) -> None:
     """Each placed box's (x, y), and the episodes placed per band of the box's x range."""
-    xy = [box_xy(env, r["seed"]) for r in rows]
     placed = [p for p, r in zip(xy, rows, strict=True) if r["end_stage"] == "placed"]
     print(f"placed (x, y): {sorted(placed)}")
-    lo, hi = env.task_config.box_x
+    lo, hi = box_x
     edges = [lo + (hi - lo) * k / bands for k in range(bands + 1)]
     for a, b in zip(edges, edges[1:], strict=False):
         inside = [r for (x, _), r in zip(xy, rows, strict=True) if a <= x <= b]

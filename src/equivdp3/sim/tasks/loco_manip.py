@@ -82,6 +82,9 @@ class LocoManipConfig:
     box_y: tuple[float, float] = (0.155, 0.205)
     box_yaw: tuple[float, float] = (-0.26, 0.26)  # training range (about +-15 deg)
     box_yaw_ood: tuple[float, float] = (0.30, 0.50)  # |yaw| beyond training (17-29 deg)
+    # loco_manip_deep: the shelf's centre this far beyond the box's in x, drawn with it per
+    # episode; None: the shelf stands at shelf_center_xy
+    shelf_behind_box: float | None = None
     bin_xy: tuple[float, float] = (-0.25, -1.63)
     bin_yaw: float = np.pi
     bin_inner_xy: tuple[float, float] = (0.42, 0.42)
@@ -106,6 +109,13 @@ class LocoManipConfig:
             if getattr(self, name) <= 0:
                 raise InvalidConfig(
                     f"LocoManipConfig.{name} must be > 0, got {getattr(self, name)}"
+                )
+        if self.shelf_behind_box is not None:
+            front = self.shelf_size_xy[0] / 2 - self.shelf_behind_box
+            if self.box_size[0] / 2 > front:
+                raise InvalidConfig(
+                    f"LocoManipConfig: the box overhangs the shelf's front edge "
+                    f"(shelf_behind_box {self.shelf_behind_box})"
                 )
 
 
@@ -134,16 +144,7 @@ class LocoManipDeepConfig(LocoManipLongConfig):
     shelf's distance is the box's x."""
 
     box_x: tuple[float, float] = (0.50, 1.00)
-    shelf_behind_box: float = 0.10  # the shelf's centre this far beyond the box's in x
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        front = self.shelf_size_xy[0] / 2 - self.shelf_behind_box
-        if not self.box_size[0] / 2 <= front:
-            raise InvalidConfig(
-                f"LocoManipDeepConfig: the box overhangs the shelf's front edge "
-                f"(shelf_behind_box {self.shelf_behind_box})"
-            )
+    shelf_behind_box: float | None = 0.10
 
 
 class LocoManipEnv(BoxInBinEnv):
@@ -153,7 +154,6 @@ class LocoManipEnv(BoxInBinEnv):
     CONFIG = LocoManipConfig
     SUBGOALS = TASK_SPECS["loco_manip"].subgoals
     LIFT_SUBGOAL = "sg2"
-    SHELF_FOLLOWS_BOX = False  # loco_manip_deep: the shelf moves with the box's x
 
     def __init__(self, config: LocoManipConfig | None = None, condition: str = "id") -> None:
         from equivdp3.robot.locomotion import LocomotionConfig, LocomotionController
@@ -187,7 +187,7 @@ class LocoManipEnv(BoxInBinEnv):
             center_xy=c.shelf_center_xy,
             size_xy=c.shelf_size_xy,
             height=c.shelf_height,
-            movable=self.SHELF_FOLLOWS_BOX,
+            movable=c.shelf_behind_box is not None,
         )
         scene.add_box(spec, size=c.box_size, mass=float(np.mean(c.box_mass)), contact=c.env.contact)
         scene.add_bin(
@@ -204,7 +204,7 @@ class LocoManipEnv(BoxInBinEnv):
 
         c = self.task_config
         info = self._place_box(rng, conditions, self._box_start_z)
-        if self.SHELF_FOLLOWS_BOX:
+        if c.shelf_behind_box is not None:
             shelf = self.model.body(scene.TABLE_BODY).id
             self.model.body_pos[shelf][0] = info["box_start"][0] + c.shelf_behind_box
         stand_on_floor(self.model, self.data, self._base_qadr, c.robot_xy, c.robot_yaw)
@@ -287,7 +287,6 @@ class LocoManipDeepEnv(LocoManipStanceEnv):
 
     task = "loco_manip_deep"
     CONFIG = LocoManipDeepConfig
-    SHELF_FOLLOWS_BOX = True
 
 
 def make_loco_manip_stance(condition: str = "id", **options) -> LocoManipStanceEnv:
