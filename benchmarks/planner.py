@@ -29,6 +29,7 @@ import numpy as np
 import torch
 
 from equivdp3 import encoders, machine
+from equivdp3.encoders.synthetic import structured_clouds
 from equivdp3.policy import DP3Planner, preset
 from equivdp3.policy.fast import weight_bytes
 from equivdp3.train import TRAIN_PRESETS
@@ -122,11 +123,15 @@ def train_throughput(
     planner: DP3Planner, batch_size: int, steps: int, device, precision: str = "fp32"
 ) -> float:
     """Samples/s of whole training steps; ``precision`` "bf16" runs the forward pass under
-    bf16 autocast as ``TrainConfig.precision`` does."""
+    bf16 autocast as ``TrainConfig.precision`` does. The clouds are structured scenes, not
+    noise: the encoders' graph covers each cloud's distinct max-pool winners, and how many
+    there are depends on what the cloud shows (20-36 of 128 for these with an untrained
+    EquivDP3, 11-21 for Task 1 clouds with a trained one)."""
     c = planner.config
     gen = torch.Generator().manual_seed(0)
+    clouds = structured_clouds(batch_size * c.n_obs_steps, c.num_points, gen).float()
     batch = {
-        "point_cloud": torch.randn(batch_size, c.n_obs_steps, c.num_points, 3, generator=gen),
+        "point_cloud": clouds.view(batch_size, c.n_obs_steps, c.num_points, 3),
         "state": torch.rand(batch_size, c.n_obs_steps, c.state_dim, generator=gen) * 2 - 1,
         "action": torch.rand(batch_size, c.horizon, c.action_dim, generator=gen) * 2 - 1,
     }

@@ -2,8 +2,10 @@
 
 import pytest
 import torch
+from torch import nn
 
 from equivdp3.encoders import InvalidPointCloud, UnknownEncoder, available, make
+from equivdp3.encoders.base import winners_max_pool
 from equivdp3.encoders.invariance import PAPER_PARAMETERS, seeded_encoder
 from equivdp3.encoders.pointnet import random_rotations
 from equivdp3.encoders.synthetic import structured_clouds
@@ -272,7 +274,7 @@ def test_equivdp3_keypoints_move_exactly_with_the_cloud(name, learned, clouds):
 def test_winners_backward_gives_the_plain_values_and_gradients(name, clouds):
     """The graph on each channel's winning point only (training's fast path) against the
     graph on every point: same latents, same weight gradients; and the fast path does run
-    the per-point network on C points."""
+    the per-point network on fewer than C points."""
     x = structured_clouds(4, 512, torch.Generator().manual_seed(2)).float()
     torch.manual_seed(0)
     fast = make(name).train()
@@ -290,7 +292,10 @@ def test_winners_backward_gives_the_plain_values_and_gradients(name, clouds):
         latents.append(z.detach())
         grads.append({k: p.grad for k, p in enc.named_parameters()})
     channels = fast.blocks[-1].linear.weight.shape[0] if per_point == "blocks" else 256
-    assert seen == [512, channels]
+    # the graph runs on each cloud's distinct winners (fewer than C: one point wins many
+    # channels); EquivDP3 ranks the points by its fused screen (vn.screen_blocks)
+    *screen, graph = seen
+    assert screen == ([] if per_point == "blocks" else [512]) and 0 < graph < channels
     torch.testing.assert_close(latents[0], latents[1], rtol=1e-5, atol=1e-6)
     for k, g in grads[1].items():
         assert (grads[0][k] - g).norm() <= 1e-4 * g.norm() + 1e-9, k
@@ -308,3 +313,23 @@ def test_attention_keypoints_sit_on_the_points_they_weigh(clouds):
         last.weight.zero_()
         last.bias.zero_()
         torch.testing.assert_close(enc.keypoints(clouds), clouds.mean(1, keepdim=True).expand_as(k))
+
+
+def test_winners_max_pool_reads_each_channel_off_its_own_winner():
+    """A per-point network whose winners repeat across channels and differ across clouds:
+    the pooled values and the weight gradients are the plain max's."""
+    torch.manual_seed(0)
+    net = nn.Sequential(nn.Linear(3, 16), nn.ReLU(), nn.Linear(16, 24))
+    x = torch.randn(3, 40, 3, generator=torch.Generator().manual_seed(1))
+    winners = net(x).argmax(dim=1)
+    assert all(len(set(w.tolist())) < 24 for w in winners)  # repeats, as in the encoders
+    weights = torch.randn(3, 24, generator=torch.Generator().manual_seed(2))
+    pooled, grads = [], []
+    for pool in (winners_max_pool(net, x), net(x).amax(dim=1)):
+        net.zero_grad()
+        (pool * weights).sum().backward()
+        pooled.append(pool.detach())
+        grads.append([p.grad.clone() for p in net.parameters()])
+    torch.testing.assert_close(pooled[0], pooled[1])
+    for fast, plain in zip(*grads, strict=True):
+        torch.testing.assert_close(fast, plain)

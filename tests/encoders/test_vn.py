@@ -4,7 +4,16 @@ import pytest
 import torch
 
 from equivdp3.encoders.pointnet import random_rotations
-from equivdp3.encoders.vn import VNBlock, VNGate, VNLinear, VNStdFeature, vn_max_pool
+from equivdp3.encoders.vn import (
+    VNBlock,
+    VNGate,
+    VNLinear,
+    VNStdFeature,
+    screen_blocks,
+    sq_norm,
+    vec_dot,
+    vn_max_pool,
+)
 
 B, N = 4, 50
 
@@ -90,6 +99,31 @@ def test_vn_block_matches_linear_then_gate(gen):
     v, rot = features(3, gen), rotations(gen)
     torch.testing.assert_close(block(v), block.gate(block.linear(v)))
     torch.testing.assert_close(block(rotate(v, rot)), rotate(block(v), rot))
+
+
+@pytest.mark.parametrize("alpha", [0.0, 0.2])
+@pytest.mark.parametrize("chunk", [7, 512])
+def test_screen_blocks_gives_the_blocks_norms_and_their_doubtful_gates(gen, alpha, chunk):
+    """The fused, chunked screen against the blocks run one by one: the same squared norms
+    (chunks that split a cloud included), and a point is doubtful exactly when one of its
+    gates has |cos(y, q)| below the tolerance in some block."""
+    torch.manual_seed(0)
+    blocks = torch.nn.Sequential(VNBlock(3, 8, alpha=alpha), VNBlock(8, 16, alpha=alpha)).double()
+    v = features(3, gen)
+    tol = 0.05
+    norms, near = screen_blocks(blocks, v, tol, chunk=chunk)
+    torch.testing.assert_close(norms, sq_norm(blocks(v)))
+    expected = torch.zeros(B, N, dtype=torch.bool)
+    h = v
+    for block in blocks:
+        y = block.linear(h)
+        q = block.gate.direction(y)
+        cos = vec_dot(y, q) / (sq_norm(y) * sq_norm(q)).sqrt()
+        expected |= (cos.abs() < tol).any(dim=-1)
+        h = block(h)
+    assert expected.any() and not expected.all()  # the tolerance separates some points
+    assert torch.equal(near, expected)
+    assert screen_blocks(blocks, v)[1] is None
 
 
 def test_max_pool_by_norm_picks_the_longest_vector_per_channel(gen):

@@ -23,22 +23,33 @@ def point_mlp(widths: tuple[int, ...], in_features: int = 3) -> nn.Sequential:
 def winners_max_pool(
     per_point: Callable[[torch.Tensor], torch.Tensor],
     x: torch.Tensor,
-    score: Callable[[torch.Tensor], torch.Tensor] | None = None,
+    screen: Callable[[torch.Tensor], torch.Tensor] | None = None,
 ) -> torch.Tensor:
     """Max-pool over points (dim 1) of ``per_point(x)`` per channel (last dim), ranked by
-    ``score`` (default: the feature itself), for a network that acts on each point alone,
+    ``screen(x)`` (default: the feature itself), for a network that acts on each point alone,
     recording the autograd graph on the winners only.
 
-    Every point runs once without a graph to find each channel's winner; the C winners run
-    again with it. A max passes its gradient to its winner alone, so values and gradients
-    are the plain max's (to float round-off, and but for exact ties), while the graph and
-    the backward pass cover C points instead of N (docs/learning.md, "Training speed")."""
+    Every point runs once without a graph to find each channel's winner; each cloud's
+    distinct winners run again with it. A max passes its gradient to its winner alone, so
+    values and gradients are the plain max's (to float round-off, and but for exact ties),
+    while the graph and the backward pass cover at most C points instead of N, and in
+    practice far fewer, since one point wins many channels (a trained EquivDP3 on Task 1
+    clouds: 11-21 distinct winners of its 128 channels; docs/learning.md, "Training speed").
+    ``screen``: the scores (B, N, C) of every point without a graph, e.g. a norm computed by a
+    faster route than ``per_point``."""
     with torch.no_grad():
-        out = per_point(x)
-        winners = (out if score is None else score(out)).argmax(dim=1)  # (B, C)
-    b, c = winners.shape
-    index = winners.view(b, c, *([1] * (x.dim() - 2))).expand(-1, -1, *x.shape[2:])
-    return per_point(x.gather(1, index)).diagonal(dim1=1, dim2=-1)  # channel c of winner c
+        winners = (per_point(x) if screen is None else screen(x)).argmax(dim=1)  # (B, C)
+        won = torch.zeros(x.shape[:2], dtype=torch.bool, device=x.device)
+        won.scatter_(1, winners, True)
+        # each cloud's distinct winners first (in point order), then points never read
+        distinct = torch.argsort((~won).to(torch.uint8), dim=1, stable=True)
+        distinct = distinct[:, : int(won.sum(dim=1).max())]  # (B, U)
+        slot = (won.cumsum(dim=1) - 1).gather(1, winners)  # (B, C): winner c's row in distinct
+    b, u = distinct.shape
+    index = distinct.view(b, u, *([1] * (x.dim() - 2))).expand(-1, -1, *x.shape[2:])
+    out = per_point(x.gather(1, index))  # (B, U, ..., C)
+    pick = slot.view(b, 1, *([1] * (out.dim() - 3)), -1).expand(-1, 1, *out.shape[2:])
+    return out.gather(1, pick).squeeze(1)  # channel c of winner c
 
 
 def check_points(points: torch.Tensor, module: nn.Module) -> None:

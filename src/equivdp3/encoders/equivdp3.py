@@ -7,7 +7,13 @@ from torch import nn
 
 from equivdp3.encoders.base import PointCloudEncoder, winners_max_pool
 from equivdp3.encoders.registry import register
-from equivdp3.encoders.vn import VNBlock, VNLinear, VNStdFeature, sq_norm, vn_max_pool
+from equivdp3.encoders.vn import (
+    VNBlock,
+    VNLinear,
+    VNStdFeature,
+    screen_blocks,
+    vn_max_pool,
+)
 
 LIFTS = ("covariance", "none")
 KEYPOINT_READS = ("pooled", "attention")
@@ -233,7 +239,9 @@ class EquivDP3Encoder(PointCloudEncoder):
     def _pooled(self, v: torch.Tensor) -> torch.Tensor:
         """The VN blocks and the per-channel max-pool: (B, N, 3, c_in) -> (B, 3, C)."""
         if self.winners_backward and torch.is_grad_enabled():
-            return winners_max_pool(self.blocks, v, score=sq_norm)
+            return winners_max_pool(
+                self.blocks, v, screen=lambda x: screen_blocks(self.blocks, x)[0]
+            )
         return vn_max_pool(self.blocks(v))
 
 
@@ -246,12 +254,7 @@ def pool_contenders(blocks: nn.Sequential, v: torch.Tensor, tol: float) -> torch
     the points and pools to the same vectors as on all of them (ties go to the first point
     in both). Clouds with fewer contenders are padded with their first one, which cannot
     change a max; a cloud with none (every channel 0, e.g. the blind control's) keeps point 0."""
-    x = v.float()
-    doubtful = torch.zeros(x.shape[:2], dtype=torch.bool, device=x.device)
-    for block in blocks:
-        x, near = block.screened(x, tol)
-        doubtful |= near
-    norms = sq_norm(x)  # (B, N, C)
+    norms, doubtful = screen_blocks(blocks, v.float(), tol)  # (B, N, C), (B, N)
     top = norms.amax(dim=1, keepdim=True)  # a channel that is 0 everywhere pools to 0 anyway
     doubtful |= ((norms >= top * (1.0 - tol)) & (top > 0)).any(dim=-1)
     counts = doubtful.sum(dim=1, keepdim=True).clamp_min(1)  # none: every channel pools to 0

@@ -191,16 +191,46 @@ class VNBlock(nn.Module):
         q = F.linear(v, g.direction.weight.to(v.dtype) @ w).to(v.dtype)
         return _gate(y, q, g.alpha, g.surrogate_temperature, g.eps, inplace=True)
 
-    def screened(self, v: torch.Tensor, tol: float) -> tuple[torch.Tensor, torch.Tensor]:
-        """The gated output without a graph, and which points (dim -3) have a gate within
-        ``tol`` of its threshold, |cos(y, q)| < tol: round-off of that size may flip it."""
-        w = self.linear.weight.to(v.dtype)
-        g = self.gate
-        y = F.linear(v, w)
-        q = F.linear(v, g.direction.weight.to(v.dtype) @ w)
-        dot = vec_dot(y, q)
-        near = (dot * dot < (tol * tol) * sq_norm(y) * sq_norm(q)).any(dim=-1)
-        return y.mul_(_gate_factor(dot, g.alpha).unsqueeze(-2)), near
+
+@torch.no_grad()
+def screen_blocks(
+    blocks: nn.Sequential, v: torch.Tensor, tol: float | None = None, chunk: int = 1024
+) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """Squared norms (B, N, C) of the gated output of a chain of VNBlocks on v (B, N, 3, c),
+    without a graph; with ``tol``, also which points (B, N) have a gate within ``tol`` of
+    its threshold, |cos(y, q)| < tol, where round-off of that size may flip it.
+
+    The same arithmetic as the blocks, arranged for a CPU: each block is one GEMM of the
+    block input with [W; W_q W] (y and q side by side), the gate is applied in place on y,
+    and the next block reads y where it lies (a strided view, no copy); the points go
+    through in chunks of ``chunk`` (about 3 MB of features at C = 128) so every
+    temporary stays in cache. Why: the winners search of training and the float32 screen
+    of evaluation run every point through the blocks and dominate an EquivDP3 step; with
+    one (B * N * 3, C) tensor per op they are memory-bound (docs/learning.md)."""
+    b, n, _, c_in = v.shape
+    flat = v.reshape(b * n, 3, c_in)
+    stacked = []
+    for block in blocks:
+        w = block.linear.weight.to(v.dtype)
+        stacked.append((torch.cat([w, block.gate.direction.weight.to(v.dtype) @ w]).t(), block))
+    norms = v.new_empty(b * n, stacked[-1][0].shape[1] // 2)
+    near = torch.zeros(b * n, dtype=torch.bool, device=v.device) if tol is not None else None
+    for start in range(0, b * n, chunk):
+        h = flat[start : start + chunk]
+        m = h.shape[0]
+        h = h.reshape(3 * m, h.shape[-1])
+        for weights, block in stacked:
+            c = weights.shape[1] // 2
+            out = torch.mm(h, weights).view(m, 3, 2 * c)
+            y, q = out[..., :c], out[..., c:]
+            dot = vec_dot(y, q)
+            if near is not None:
+                doubt = dot * dot < (tol * tol) * sq_norm(y) * sq_norm(q)
+                near[start : start + m] |= doubt.any(dim=-1)
+            y.mul_(_gate_factor(dot, block.gate.alpha).unsqueeze(-2))
+            h = y.reshape(3 * m, c)  # a view: rows of y are 2c apart in out
+        norms[start : start + m] = sq_norm(y)
+    return norms.view(b, n, -1), None if near is None else near.view(b, n)
 
 
 def vn_max_pool(v: torch.Tensor) -> torch.Tensor:
