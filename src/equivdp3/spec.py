@@ -197,6 +197,11 @@ CONDITIONS = ("id", "ood", "camera")
 # commanded wrist positions there (pelvis frame) is the place goal that
 # ``PlannerConfig.keypoint_goal_weight`` asks the first keypoint to lie on
 PLACE_GOAL_SUBTASK = {"pick_place": "carry"}
+# beyond the paper, read by training only: per stance task family, the subtask whose last
+# step holds the box between the palms; the mean of the two commanded wrist positions there,
+# a fixed place in the world, is the grasp point that ``PlannerConfig.keypoint_target =
+# "grasp"`` asks the first keypoint to lie on until that step
+GRASP_SUBTASK = {"loco_manip": "grasp"}
 # the planner's inference paths (DP3Planner.set_inference), named by the eval config too
 PRECISIONS = ("fp32", "bf16", "int8", "auto")
 # beyond the paper: ``equivdp3_chiral``, EquivDP3 that tells a scene from its mirror image;

@@ -42,6 +42,7 @@ SIM_DEFINITION = ("sim", "robot", "experts", "perception", "geometry.py", "spec.
 # spec.py's module-level names that the simulation, the tasks and the experts never read
 NOT_SIMULATION = (
     "PLACE_GOAL_SUBTASK",
+    "GRASP_SUBTASK",
     "PRECISIONS",
     "BEYOND_PAPER_ENCODERS",
     "SIGHTED_ENCODERS",

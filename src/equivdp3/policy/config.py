@@ -19,6 +19,7 @@ AUTO_MIN_PARAMS = 20_000_000  # below this a U-Net is bound by per-op overhead, 
 CLOUD_NORMALISATIONS = ("none", "isotropic")
 GOAL_FRAMES = ("world", "pelvis", "subtask")  # goal_frame.py
 WRIST_FRAMES = ("pelvis", "place")  # goal_frame.py
+KEYPOINT_TARGETS = ("goal", "grasp")  # planner.keypoint_goal_loss
 
 
 @dataclass
@@ -70,6 +71,10 @@ class PlannerConfig:
     # the window's current step, seen from the current pelvis, or on a standing task's place
     # goal (spec.PLACE_GOAL_SUBTASK; metres^2, x and y; planner.py)
     keypoint_goal_weight: float = 0.0
+    # what that loss asks the first keypoint for: "goal" (as above) or, on a stance task,
+    # "grasp": the grasp point (spec.GRASP_SUBTASK), a place on the box, seen from the current
+    # pelvis, on every step until the box is held (planner.py)
+    keypoint_target: str = "goal"
     # beyond the paper, off by default: the frame of both wrists' x, y from a standing task's
     # carry on (spec.PLACE_GOAL_SUBTASK), "pelvis" (as recorded) or "place" (relative to the
     # place goal, which sampling reads off the first keypoint; a flag entry per planned step
@@ -146,6 +151,15 @@ class PlannerConfig:
                 "keypoint_goal_weight compares a keypoint with a goal in metres; it needs "
                 "cloud_normalisation='none'"
             )
+        if self.keypoint_target not in KEYPOINT_TARGETS:
+            raise PolicyConfigError(
+                f"keypoint_target must be one of {KEYPOINT_TARGETS}, got {self.keypoint_target!r}"
+            )
+        if self.keypoint_target != "goal" and not self.keypoint_goal_weight:
+            raise PolicyConfigError(
+                f"keypoint_target={self.keypoint_target!r} says what keypoint_goal_weight "
+                "teaches; it needs keypoint_goal_weight > 0"
+            )
         if self.wrist_frame not in WRIST_FRAMES:
             raise PolicyConfigError(
                 f"wrist_frame must be one of {WRIST_FRAMES}, got {self.wrist_frame!r}"
@@ -154,6 +168,11 @@ class PlannerConfig:
             raise PolicyConfigError(
                 "wrist_frame='place' samples the wrists relative to the first keypoint; it "
                 "needs keypoint_goal_weight > 0 to teach that keypoint the place goal"
+            )
+        if self.wrist_frame == "place" and self.keypoint_target != "goal":
+            raise PolicyConfigError(
+                "wrist_frame='place' reads the place goal off the first keypoint; it needs "
+                "keypoint_target='goal'"
             )
         if self.wrist_frame == "place" and self.goal_frame == "subtask":
             raise PolicyConfigError(

@@ -42,10 +42,14 @@ def _numpy(t: torch.Tensor) -> np.ndarray:
     return t.detach().to("cpu", torch.float64).numpy()
 
 
+def pelvis_planar(states: np.ndarray) -> np.ndarray:
+    """(..., S) states -> the pelvis's planar pose (x, y, yaw) in the world, (..., 3)."""
+    pose7 = np.concatenate([states[..., State.BASE_POS], states[..., State.BASE_QUAT]], axis=-1)
+    return tf.planar(tf.pose_to_T(pose7))
+
+
 def _reframe(action: torch.Tensor, state: torch.Tensor, maths) -> torch.Tensor:
-    now = _numpy(state[:, -1])
-    pose7 = np.concatenate([now[:, State.BASE_POS], now[:, State.BASE_QUAT]], axis=-1)
-    pelvis = tf.planar(tf.pose_to_T(pose7))[:, None]  # (B, 1, 3)
+    pelvis = pelvis_planar(_numpy(state[:, -1]))[:, None]  # (B, 1, 3)
     goal = maths(_numpy(action[..., Command.BASE_GOAL]), pelvis)
     out = action.clone()
     out[..., Command.BASE_GOAL] = torch.as_tensor(goal, dtype=action.dtype, device=action.device)

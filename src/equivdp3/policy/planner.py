@@ -361,9 +361,23 @@ class DP3Planner(nn.Module):
         instead, in every window: where the demo's wrists end the carry, over the bin, a
         place in the scene the cloud shows (train/loop.py). Why: the planners carry the box
         to a wall of a snug bin, and the diffusion loss barely rewards reading where the
-        bin is (docs/results/goal-oneside)."""
+        bin is (docs/results/goal-oneside).
+
+        ``keypoint_target="grasp"``: the batch's ``grasp_point`` (B, H, 2), where the demo's
+        palms close on the box seen from the current pelvis, is the target, over the windows
+        whose current step is before the lift (``before_lift``). Why: a place on the box is
+        in the cloud, which a stance goal in front of it is not (docs/results/task1-deep)."""
         keypoint = self.encoder.keypoints(batch["point_cloud"][:, -1])[:, 0, :2]
         now = self.config.n_obs_steps - 1
+        if self.config.keypoint_target == "grasp":
+            if "grasp_point" not in batch or "before_lift" not in batch:
+                raise PolicyConfigError(
+                    "keypoint_target='grasp' trains on each step's grasp_point and "
+                    "before_lift flag; the batch has none (the training loop adds them)"
+                )
+            error = (keypoint - batch["grasp_point"][:, now].to(keypoint.dtype)) ** 2
+            held = batch["before_lift"][:, now].to(error.dtype)[:, None]
+            return (error * held).sum() / (2 * held.sum()).clamp_min(1.0)
         if "place_goal" in batch:
             return ((keypoint - batch["place_goal"][:, now].to(keypoint.dtype)) ** 2).mean()
         goal = goal_to_pelvis(batch["action"][:, now : now + 1], batch["state"])

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from equivdp3 import geometry as tf
 from equivdp3.data import DatasetError, make_split, validate
 from equivdp3.io import (
     append_jsonl,
@@ -36,7 +37,8 @@ from equivdp3.io import (
 from equivdp3.layout import SNAPSHOTS, snapshot_dir
 from equivdp3.machine import has_bf16_units
 from equivdp3.policy import DP3Planner
-from equivdp3.spec import COMMAND_DIM, PLACE_GOAL_SUBTASK, TASK_SPECS, Command
+from equivdp3.policy.goal_frame import pelvis_planar
+from equivdp3.spec import COMMAND_DIM, GRASP_SUBTASK, PLACE_GOAL_SUBTASK, TASK_SPECS, Command
 from equivdp3.stamp import stamp
 from equivdp3.train.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from equivdp3.train.config import TrainConfig
@@ -198,34 +200,66 @@ def _place_subtask(task: str) -> str | None:
     return PLACE_GOAL_SUBTASK.get(TASK_SPECS[task].family) if task in TASK_SPECS else None
 
 
+def _wrists_at_last(ds, arrays, episodes, ends, subtask: str, option: str):
+    """Per episode: its bounds in ``arrays``, the indices there of its first and last
+    ``subtask`` step, and the mean of the two commanded wrist positions at the last (x, y,
+    pelvis frame)."""
+    start = 0
+    for i, end in zip(episodes, ends, strict=True):
+        steps = np.flatnonzero(ds.step_subtasks(i) == subtask)
+        if not len(steps):
+            raise DatasetError(
+                f"episode {i} has no {subtask!r} step, where {option} reads its goal",
+                array="episode_meta",
+            )
+        last = start + steps[-1]
+        wrists = arrays["action"][last, Command.LEFT_WRIST_POS]
+        wrists = (wrists + arrays["action"][last, Command.RIGHT_WRIST_POS])[:2] / 2
+        yield start, int(end), start + steps[0], last, wrists
+        start = int(end)
+
+
+def _grasp_points(ds, arrays, episodes, ends) -> tuple[np.ndarray, np.ndarray]:
+    """``keypoint_target="grasp"``: each step's grasp point (x, y) seen from its pelvis, and
+    1 on the steps up to its episode's last ``GRASP_SUBTASK`` step (where the box still
+    lies where it was grasped)."""
+    subtask = GRASP_SUBTASK[TASK_SPECS[ds.task].family]
+    points, held = [], []
+    option = "policy.keypoint_target='grasp'"
+    for start, end, _, last, wrists in _wrists_at_last(ds, arrays, episodes, ends, subtask, option):
+        world = tf.planar_from_frame([*wrists, 0.0], pelvis_planar(arrays["state"][last]))
+        points.append(tf.planar_in_frame(world, pelvis_planar(arrays["state"][start:end]))[:, :2])
+        held.append(np.arange(start, end) <= last)
+    return np.concatenate(points), np.concatenate(held)
+
+
 def _load(ds, episodes, policy_cfg) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """The episodes' arrays, with each step's ``world_goal`` flag for ``goal_frame="subtask"``
     and a stance task's ``keypoint_goal_weight`` (1 in the task's ``world_goal_subtasks``),
-    or a standing task's ``place_goal`` (x, y; every step of an episode holds the mean of
-    the wrist commands at the last step of its ``PLACE_GOAL_SUBTASK``) and, for
+    or its ``grasp_point`` and ``before_lift`` flag for ``keypoint_target="grasp"``, or a
+    standing task's ``place_goal`` (x, y; every step of an episode holds the mean of the
+    wrist commands at the last step of its ``PLACE_GOAL_SUBTASK``) and, for
     ``wrist_frame="place"``, each step's ``place_frame`` flag (1 from that subtask on)."""
     arrays, ends = ds.load(episodes)
     place = _place_subtask(ds.task)
+    if policy_cfg.keypoint_target == "grasp":
+        arrays["grasp_point"], arrays["before_lift"] = _grasp_points(ds, arrays, episodes, ends)
     if policy_cfg.keypoint_goal_weight and place:
-        goals, frames, start = [], [], 0
-        for i, end in zip(episodes, ends, strict=True):
-            steps = np.flatnonzero(ds.step_subtasks(i) == place)
-            if not len(steps):
-                raise DatasetError(
-                    f"episode {i} has no {place!r} step, where policy.keypoint_goal_weight "
-                    f"reads its place goal (spec.PLACE_GOAL_SUBTASK)",
-                    array="episode_meta",
-                )
-            last = start + steps[-1]
-            wrists = arrays["action"][last, Command.LEFT_WRIST_POS]
-            wrists = (wrists + arrays["action"][last, Command.RIGHT_WRIST_POS])[:2] / 2
-            goals.append(np.broadcast_to(wrists, (int(end) - start, 2)))
-            frames.append(np.arange(int(end) - start) >= steps[0])
-            start = int(end)
+        goals, frames = [], []
+        option = "policy.keypoint_goal_weight (spec.PLACE_GOAL_SUBTASK)"
+        for start, end, first, _, wrists in _wrists_at_last(
+            ds, arrays, episodes, ends, place, option
+        ):
+            goals.append(np.broadcast_to(wrists, (end - start, 2)))
+            frames.append(np.arange(start, end) >= first)
         arrays["place_goal"] = np.concatenate(goals).astype(np.float32)
         if policy_cfg.wrist_frame == "place":
             arrays["place_frame"] = np.concatenate(frames).astype(np.float32)
-    elif policy_cfg.goal_frame == "subtask" or policy_cfg.keypoint_goal_weight:
+    elif (
+        policy_cfg.goal_frame == "subtask"
+        or policy_cfg.keypoint_target == "goal"
+        and (policy_cfg.keypoint_goal_weight)
+    ):
         world = TASK_SPECS[ds.task].world_goal_subtasks
         arrays["world_goal"] = np.concatenate(
             [np.isin(ds.step_subtasks(i), world) for i in episodes]
@@ -280,6 +314,18 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
                 f"policy.keypoint_goal_weight reads the place goal off the {COMMAND_DIM}-d "
                 f"command's wrists; {cfg.dataset} holds {ds.action_dim}-d actions"
             )
+    if policy_cfg.keypoint_target == "grasp" and (
+        base_command != "stance" or TASK_SPECS[ds.task].family not in GRASP_SUBTASK
+    ):
+        raise TrainConfigError(
+            f"policy.keypoint_target='grasp' ties a keypoint to where a stance task's box is "
+            f"grasped (spec.GRASP_SUBTASK); {ds.task} is not one"
+        )
+    if policy_cfg.keypoint_target == "grasp" and ds.action_dim != COMMAND_DIM:
+        raise TrainConfigError(
+            f"policy.keypoint_target='grasp' reads the grasp point off the {COMMAND_DIM}-d "
+            f"command's wrists; {cfg.dataset} holds {ds.action_dim}-d actions"
+        )
     if policy_cfg.wrist_frame == "place" and (
         base_command == "stance" or not _place_subtask(ds.task)
     ):

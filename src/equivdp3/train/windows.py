@@ -38,8 +38,9 @@ def window_indices(
 class WindowDataset:
     """In-memory windows: ``batch(ids)`` gathers point_cloud (B, T_obs, N, 3), state
     (B, T_obs, S) and action (B, H, A) as float32 tensors, and the per-step flags of
-    ``world_goal`` or ``place_frame`` (B, H) and goals ``place_goal`` (B, H, 2) where the
-    arrays hold them (``PlannerConfig.goal_frame``, ``wrist_frame``, ``keypoint_goal_weight``)."""
+    ``world_goal``, ``place_frame`` or ``before_lift`` (B, H) and goals ``place_goal`` or
+    ``grasp_point`` (B, H, 2) where the arrays hold them (``PlannerConfig.goal_frame``,
+    ``wrist_frame``, ``keypoint_goal_weight``, ``keypoint_target``)."""
 
     def __init__(
         self,
@@ -64,7 +65,7 @@ class WindowDataset:
         out = {"state": self.arrays["state"][obs], "action": self.arrays["action"][rows]}
         if clouds:
             out["point_cloud"] = self.arrays["point_cloud"][obs]
-        for key in ("world_goal", "place_goal", "place_frame"):
+        for key in ("world_goal", "place_goal", "place_frame", "grasp_point", "before_lift"):
             if key in self.arrays:
                 out[key] = self.arrays[key][rows]
         return {k: torch.from_numpy(v).to(device) for k, v in out.items()}
