@@ -52,9 +52,8 @@ def run(args) -> dict[str, dict[str, dict[str, float]]]:
                     rate = train_throughput(planner, args.batch, args.steps, device, precision)
                     rates[threads, path].append(rate)
         for (threads, path), v in rates.items():
-            results[str(threads)].setdefault(name, {})[f"{path}_samples_per_s"] = statistics.median(
-                v
-            )
+            rows = results[str(threads)].setdefault(name, {})
+            rows[f"{path}_samples_per_s"] = statistics.median(v)
     return results
 
 

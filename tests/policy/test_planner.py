@@ -544,6 +544,41 @@ def test_the_place_frame_plans_the_carry_relative_to_the_first_keypoint(monkeypa
     torch.testing.assert_close(sampled[:, 4:, others], window[:, 4:, others])
 
 
+def test_the_grasp_target_compares_the_keypoint_with_the_grasp_point_before_the_lift():
+    """``keypoint_target="grasp"``: settings that cannot work are refused, a batch without
+    grasp points is refused, and the loss is the first keypoint's squared planar distance
+    to the current step's grasp point over the windows flagged before the lift only."""
+    with pytest.raises(PolicyConfigError, match="keypoint_target"):
+        preset("cpu", keypoint_target="box", keypoint_goal_weight=1.0)
+    with pytest.raises(PolicyConfigError, match="keypoint_goal_weight > 0"):
+        preset("cpu", keypoint_target="grasp")
+    with pytest.raises(PolicyConfigError, match="keypoint_target='goal'"):
+        preset("cpu", keypoint_target="grasp", keypoint_goal_weight=1.0, wrist_frame="place")
+    torch.manual_seed(0)
+    small = dict(down_dims=(16, 32, 64), step_embed_dim=16, horizon=8, n_action_steps=4)
+    planner = DP3Planner(
+        preset(
+            "cpu",
+            encoder="equivdp3_attention",
+            keypoint_goal_weight=1.0,
+            keypoint_target="grasp",
+            **small,
+        ),
+        seed=0,
+    )
+    batch, _ = _shelf_scenes(np.random.default_rng(0), 4)
+    with pytest.raises(PolicyConfigError, match="grasp_point"):
+        planner.keypoint_goal_loss(batch)
+    batch["grasp_point"] = torch.zeros(4, 8, 2)
+    batch["grasp_point"][:, 1] = torch.tensor([0.7, -0.2])  # the current step's counts
+    batch["before_lift"] = torch.ones(4, 8)
+    batch["before_lift"][2:, 1] = 0.0  # these two hold the box already
+    batch["grasp_point"][2:, 1] = 50.0
+    keypoint = planner.encoder.keypoints(batch["point_cloud"][:, -1])[:, 0, :2]
+    expected = ((keypoint[:2] - torch.tensor([0.7, -0.2])) ** 2).mean()
+    torch.testing.assert_close(planner.keypoint_goal_loss(batch), expected, atol=1e-6, rtol=1e-5)
+
+
 def test_the_keypoint_goal_loss_reads_the_goal_from_the_pelvis_and_teaches_the_keypoint():
     """The auxiliary loss compares the first keypoint with the current step's stance goal in
     the current pelvis frame, and optimising it alone moves that keypoint onto the goal as

@@ -55,7 +55,11 @@ def make_shapes_dataset(
     action_dim: int = 4,
     seed: int = 0,
     task: str = ATTRS["task"],
+    subtasks: tuple[str, str] = ("walk_to_box", "carry"),
+    states=None,
 ):
+    """``subtasks``: the names of each episode's two halves; ``states(rng, length)``: its
+    states (default: standard normal)."""
     rng = np.random.default_rng(seed)
     writer = DatasetWriter(path, attrs={**ATTRS, "task": task}, chunk_frames=64)
     for e in range(n_episodes):
@@ -66,14 +70,14 @@ def make_shapes_dataset(
         for _ in range(length):
             jitter = 0.01 * rng.normal(size=base.shape)
             clouds.append(scale * (base + jitter) @ rot.T + shift)
-        state = rng.normal(size=(length, state_dim))
+        state = rng.normal(size=(length, state_dim)) if states is None else states(rng, length)
         action = action_pattern(kind, length, action_dim) + 0.02 * rng.normal(
             size=(length, action_dim)
         )
         half = length // 2  # MimicGen-style subtask spans: walk to the box, then carry it
         spans = [
-            {"name": "walk_to_box", "start": 0, "stop": half},
-            {"name": "carry", "start": half, "stop": length},
+            {"name": subtasks[0], "start": 0, "stop": half},
+            {"name": subtasks[1], "start": half, "stop": length},
         ]
         meta = {"seed": e, "shape": kind, "subtasks": spans}
         writer.add_episode(np.stack(clouds), state, action, meta)

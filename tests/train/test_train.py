@@ -296,6 +296,82 @@ def test_the_keypoint_goal_loss_trains_on_a_standing_tasks_place_goal(tmp_path, 
     assert not (tmp_path / "b").exists()
 
 
+def _walking_states(rng, length):
+    """28-d states whose pelvis walks a random planar path (base position and yaw)."""
+    from equivdp3.spec import State
+
+    state = rng.normal(size=(length, STATE_DIM))
+    yaw = np.cumsum(rng.uniform(-0.2, 0.2, length))
+    state[:, State.BASE_POS] = np.cumsum(rng.uniform(-0.1, 0.2, (length, 3)), axis=0)
+    state[:, State.BASE_QUAT] = 0.0
+    state[:, State.BASE_QUAT.start] = np.cos(yaw / 2)
+    state[:, State.BASE_QUAT.start + 3] = np.sin(yaw / 2)
+    return state
+
+
+def test_the_grasp_target_trains_on_the_grasp_point_seen_from_each_pelvis(tmp_path, monkeypatch):
+    """``keypoint_target="grasp"``: each window's current step brings the grasp point (the
+    mean of the wrist commands at its episode's last grasp step, fixed in the world) seen
+    from that step's pelvis, flagged 1 exactly up to the grasp; a standing task and a store
+    without a grasp refuse the option before anything is written."""
+    from equivdp3 import geometry as tf
+    from equivdp3.policy.goal_frame import pelvis_planar
+
+    over = {**TINY, "keypoint_goal_weight": 1.0, "keypoint_target": "grasp"}
+    kw = dict(encoder="equivdp3_attention", policy_overrides=over)
+    shapes = dict(n_episodes=8, length=40, action_dim=COMMAND_DIM, state_dim=STATE_DIM)
+    standing = make_shapes_dataset(tmp_path / "p.zarr", task="pick_place", **shapes)
+    with pytest.raises(TrainConfigError, match="grasp"):
+        train(config(standing, tmp_path / "a", **kw))
+    no_grasp = make_shapes_dataset(
+        tmp_path / "n.zarr", task="loco_manip_deep", states=_walking_states, **shapes
+    )
+    with pytest.raises(DatasetError, match="no 'grasp' step"):
+        train(config(no_grasp, tmp_path / "b", **kw))
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+    store = make_shapes_dataset(
+        tmp_path / "g.zarr",
+        task="loco_manip_deep",
+        subtasks=("grasp", "carry"),
+        states=_walking_states,
+        **shapes,
+    )
+    root = zarr.open_group(str(store), mode="r")
+    actions, states = root["data/action"][:], root["data/state"][:]
+    want = {}
+    for end in root["meta/episode_ends"][:]:
+        last = end - 21  # the synthetic grasp: each episode's first half
+        wrists = (
+            actions[last, Command.LEFT_WRIST_POS] + actions[last, Command.RIGHT_WRIST_POS]
+        ) / 2
+        world = tf.planar_from_frame([wrists[0], wrists[1], 0.0], pelvis_planar(states[last]))
+        for t in range(end - 40, end):
+            seen = tf.planar_in_frame(world, pelvis_planar(states[t]))[:2]
+            want[tuple(np.round(actions[t], 6))] = (seen, t <= last)
+    got = []
+    original = DP3Planner.keypoint_goal_loss
+
+    def spy(self, batch):
+        now = self.config.n_obs_steps - 1
+        for a, p, f in zip(
+            batch["action"][:, now],
+            batch["grasp_point"][:, now],
+            batch["before_lift"][:, now],
+            strict=True,
+        ):
+            got.append((tuple(np.round(a.numpy(), 6)), p.numpy(), bool(f > 0.5)))
+        return original(self, batch)
+
+    monkeypatch.setattr(DP3Planner, "keypoint_goal_loss", spy)
+    run = train(config(store, tmp_path / "run", epochs=1, **kw))
+    assert DP3Planner.from_pretrained(run / "policy").config.keypoint_target == "grasp"
+    assert got and {held for *_, held in got} == {True, False}
+    for action, point, held in got:
+        seen, before = want[action]
+        np.testing.assert_allclose(point, seen, atol=1e-5)
+        assert held == before
+
+
 def test_the_place_frame_trains_on_flags_from_the_carry_on(tmp_path, monkeypatch):
     """``wrist_frame="place"``: every window reaches the planner with ``place_frame`` flags
     that are 1 exactly from its episode's carry on, and the goals beside them; a stance task

@@ -44,7 +44,7 @@ def main(folder: Path, store: Path) -> None:
         demos = collections.Counter(demo_layout[i] for i in split["budget"])
         by = collections.defaultdict(list)
         env = envs[log.parent.name]  # the condition's draws
-        for e, layout in zip(episodes, layouts(env, [e["seed"] for e in episodes])):
+        for e, layout in zip(episodes, layouts(env, [e["seed"] for e in episodes]), strict=True):
             by[layout].append(e)
         for layout, group in sorted(by.items()):
             stages = collections.Counter(e["end_stage"] for e in group)
