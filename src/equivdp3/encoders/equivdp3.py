@@ -17,6 +17,7 @@ from equivdp3.encoders.vn import (
 
 LIFTS = ("covariance", "none")
 KEYPOINT_READS = ("pooled", "attention")
+ATTENTION_FRAMES = ("canonical", "sensor")
 EVAL_PRECISIONS = ("float64", "module")
 SCREEN_TOL = 1e-4  # relative margin of the float32 screen in float64 evaluation (pool_contenders)
 
@@ -107,7 +108,13 @@ class EquivDP3Encoder(PointCloudEncoder):
     loco_manip_long its walk goal stayed a median 10.6 cm off); a weighted mean of the
     points lies on the scene. Measured there at budget 10 (docs/results/task1-long-attention)
     it walks and places far better than the pooled read-out, with its keypoints together on
-    the shelf rather than on the box. ``attention_width``: the score MLP's hidden width."""
+    the shelf rather than on the box. ``attention_width``: the score MLP's hidden width.
+
+    ``attention_frame="sensor"`` scores the centred points in the sensor's own axes, E^T left
+    out: the keypoints then move with a translation and a uniform scale of the cloud, not
+    with a rotation. Why (beyond the paper): taught the grasp point on loco_manip_deep, the
+    canonical score leaves keypoint 0 11-12 cm from it on held-out demos (one constant point:
+    14.6 cm) and the same MLP on sensor axes 4.4 cm (docs/results/task1-deep-grasp)."""
 
     latent_dim = 128
     invariances = ("permutation", "rotation", "translation", "scale")
@@ -130,6 +137,7 @@ class EquivDP3Encoder(PointCloudEncoder):
         keypoints: int = 0,
         keypoint_read: str = "pooled",
         attention_width: int = 64,
+        attention_frame: str = "canonical",
     ):
         super().__init__()
         if lift not in LIFTS:
@@ -154,6 +162,11 @@ class EquivDP3Encoder(PointCloudEncoder):
                 f"keypoint_read must be one of {KEYPOINT_READS}, got {keypoint_read!r}"
             )
         self.keypoint_read = keypoint_read
+        if attention_frame not in ATTENTION_FRAMES:
+            raise ValueError(
+                f"attention_frame must be one of {ATTENTION_FRAMES}, got {attention_frame!r}"
+            )
+        self.attention_frame = attention_frame
         if centroid or keypoints:
             self.invariances = ("permutation",)
         elif not layernorm:
@@ -229,10 +242,13 @@ class EquivDP3Encoder(PointCloudEncoder):
         if self.to_keypoints is not None:
             return mean[:, :, None] + self.to_keypoints(pooled)
         centred = points.to(mean.dtype) - mean[:, None]  # (B, N, 3)
-        frame = self.std_feature.frame(pooled)  # (B, 3, 3), equivariant, degree 1
         rms = centred.square().sum(-1).mean(-1).sqrt()  # (B,), degree 1
-        size = frame.flatten(1).norm(dim=1) * rms
-        canonical = torch.matmul(centred, frame) / size.clamp_min(1e-12)[:, None, None]
+        if self.attention_frame == "sensor":
+            canonical = centred / rms.clamp_min(1e-12)[:, None, None]
+        else:
+            frame = self.std_feature.frame(pooled)  # (B, 3, 3), equivariant, degree 1
+            size = frame.flatten(1).norm(dim=1) * rms
+            canonical = torch.matmul(centred, frame) / size.clamp_min(1e-12)[:, None, None]
         weights = self.point_scores(canonical.to(points.dtype)).softmax(dim=1)  # (B, N, K)
         return mean[:, :, None] + torch.matmul(centred.transpose(1, 2), weights.to(mean.dtype))
 
