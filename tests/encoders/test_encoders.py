@@ -301,6 +301,22 @@ def test_winners_backward_gives_the_plain_values_and_gradients(name, clouds):
         assert (grads[0][k] - g).norm() <= 1e-4 * g.norm() + 1e-9, k
 
 
+def test_sensor_frame_attention_keypoints_follow_translation_and_scale_not_rotation(clouds):
+    """``attention_frame="sensor"``: the scores read the centred points in the sensor's axes,
+    so the keypoints map exactly under P -> s P + t and not under a rotation; an unknown
+    frame is refused."""
+    with pytest.raises(ValueError, match="attention_frame"):
+        make("equivdp3_attention", attention_frame="world")
+    enc = seeded_encoder("equivdp3_attention", 0, attention_frame="sensor").eval()
+    shift = torch.tensor([0.3, -0.2, 0.5])
+    rot = random_rotations(len(clouds), generator=torch.Generator().manual_seed(1))
+    with torch.no_grad():
+        k = enc.keypoints(clouds)
+        torch.testing.assert_close(enc.keypoints(1.7 * clouds + shift), 1.7 * k + shift)
+        turned = enc.keypoints(clouds @ rot.transpose(1, 2))
+    assert (turned - k @ rot.transpose(1, 2)).norm(dim=-1).min() > 1e-3
+
+
 def test_attention_keypoints_sit_on_the_points_they_weigh(clouds):
     """An attention keypoint is a convex combination of the cloud's points: inside its
     bounding box, and the cloud's mean when every point scores the same."""
