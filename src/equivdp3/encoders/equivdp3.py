@@ -114,7 +114,8 @@ class EquivDP3Encoder(PointCloudEncoder):
     out: the keypoints then move with a translation and a uniform scale of the cloud, not
     with a rotation. Why (beyond the paper): taught the grasp point on loco_manip_deep, the
     canonical score leaves keypoint 0 11-12 cm from it on held-out demos (one constant point:
-    14.6 cm) and the same MLP on sensor axes 4.4 cm (docs/results/task1-deep-grasp)."""
+    14.6 cm) and the sensor's axes 6 cm: the canonical frame does not keep "above the shelf"
+    in one place from scene to scene (docs/results/task1-deep-grasp)."""
 
     latent_dim = 128
     invariances = ("permutation", "rotation", "translation", "scale")

@@ -366,7 +366,8 @@ class DP3Planner(nn.Module):
         ``keypoint_target="grasp"``: the batch's ``grasp_point`` (B, H, 2), where the demo's
         palms close on the box seen from the current pelvis, is the target, over the windows
         whose current step is before the lift (``before_lift``). Why: a place on the box is
-        in the cloud, which a stance goal in front of it is not (docs/results/task1-deep)."""
+        in the cloud, which a stance goal in front of it is not (docs/results/task1-long-kpgoal,
+        docs/results/task1-deep-grasp)."""
         keypoint = self.encoder.keypoints(batch["point_cloud"][:, -1])[:, 0, :2]
         now = self.config.n_obs_steps - 1
         if self.config.keypoint_target == "grasp":

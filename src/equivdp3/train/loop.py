@@ -255,10 +255,8 @@ def _load(ds, episodes, policy_cfg) -> tuple[dict[str, np.ndarray], np.ndarray]:
         arrays["place_goal"] = np.concatenate(goals).astype(np.float32)
         if policy_cfg.wrist_frame == "place":
             arrays["place_frame"] = np.concatenate(frames).astype(np.float32)
-    elif (
-        policy_cfg.goal_frame == "subtask"
-        or policy_cfg.keypoint_target == "goal"
-        and (policy_cfg.keypoint_goal_weight)
+    elif policy_cfg.goal_frame == "subtask" or (
+        policy_cfg.keypoint_goal_weight and policy_cfg.keypoint_target == "goal"
     ):
         world = TASK_SPECS[ds.task].world_goal_subtasks
         arrays["world_goal"] = np.concatenate(
