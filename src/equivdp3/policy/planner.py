@@ -148,6 +148,16 @@ def apply_deadband(x: torch.Tensor, band: torch.Tensor) -> torch.Tensor:
     return torch.where(stand & banded, torch.zeros_like(x), x)
 
 
+def _masked_square(point: torch.Tensor, target: torch.Tensor, mask: torch.Tensor | None):
+    """Mean squared error of points (B, 2) against targets (B, 2) over the rows where ``mask``
+    (B,) is true (all rows without one; 0 where none is)."""
+    error = (point - target.to(point.dtype)) ** 2
+    if mask is None:
+        return error.mean()
+    keep = mask.to(error.dtype)[:, None]
+    return (error * keep).sum() / (2 * keep.sum()).clamp_min(1.0)
+
+
 class DP3Planner(nn.Module):
     """See the module docstring. ``device`` is where weights and computation live; ``seed``
     seeds the generator of the DDIM initial noise (re-seeded by ``reset(seed)``)."""
@@ -376,17 +386,14 @@ class DP3Planner(nn.Module):
                     "keypoint_target='grasp' trains on each step's grasp_point and "
                     "before_lift flag; the batch has none (the training loop adds them)"
                 )
-            error = (keypoint - batch["grasp_point"][:, now].to(keypoint.dtype)) ** 2
-            held = batch["before_lift"][:, now].to(error.dtype)[:, None]
-            return (error * held).sum() / (2 * held.sum()).clamp_min(1.0)
+            return _masked_square(
+                keypoint, batch["grasp_point"][:, now], batch["before_lift"][:, now] > 0.5
+            )
         if "place_goal" in batch:
-            return ((keypoint - batch["place_goal"][:, now].to(keypoint.dtype)) ** 2).mean()
+            return _masked_square(keypoint, batch["place_goal"][:, now], None)
         goal = goal_to_pelvis(batch["action"][:, now : now + 1], batch["state"])
-        error = (keypoint - goal[:, 0, Command.BASE_GOAL][:, :2].to(keypoint.dtype)) ** 2
-        if "world_goal" not in batch:
-            return error.mean()
-        relative = (batch["world_goal"][:, now] < 0.5).to(error.dtype)[:, None]
-        return (error * relative).sum() / (2 * relative.sum()).clamp_min(1.0)
+        relative = batch["world_goal"][:, now] < 0.5 if "world_goal" in batch else None
+        return _masked_square(keypoint, goal[:, 0, Command.BASE_GOAL][:, :2], relative)
 
     # ---------------------------------------------------------------- inference paths
     def set_inference(self, precision: str = "fp32", compile: bool = False) -> str:
