@@ -544,6 +544,40 @@ def test_the_place_frame_plans_the_carry_relative_to_the_first_keypoint(monkeypa
     torch.testing.assert_close(sampled[:, 4:, others], window[:, 4:, others])
 
 
+def test_shares_of_disjoint_rows_add_up_to_the_batch_loss_and_its_gradient():
+    """``compute_loss(rows=...)`` (data-parallel training): the noise and steps are drawn for
+    the whole batch, the masked keypoint term divides by the whole batch's count, so two
+    halves' losses and gradients sum to the whole batch's; an empty share is zero and still
+    draws (the generator stays in step)."""
+    small = dict(down_dims=(16, 32, 64), step_embed_dim=16, horizon=8, n_action_steps=4)
+    cfg = preset(
+        "cpu", encoder="equivdp3_attention", keypoint_goal_weight=1.0, keypoint_target="grasp"
+    )
+    torch.manual_seed(0)
+    planner = DP3Planner(cfg.replace(**small), seed=0)
+    batch, _ = _shelf_scenes(np.random.default_rng(0), 6)
+    batch["grasp_point"] = torch.randn(6, 8, 2)
+    batch["before_lift"] = torch.tensor([1.0, 1.0, 0.0, 1.0, 0.0, 0.0])[:, None].repeat(1, 8)
+    planner.fit_normalizers(batch["action"], batch["state"])
+
+    def loss_and_grads(rows):
+        planner.zero_grad()
+        loss = planner.compute_loss(batch, torch.Generator().manual_seed(3), rows=rows)
+        loss.backward()
+        return loss.detach(), [p.grad.clone() for p in planner.parameters()]
+
+    whole, whole_grads = loss_and_grads(None)
+    first, first_grads = loss_and_grads(slice(0, 4))  # all three rows before the lift
+    second, second_grads = loss_and_grads(slice(4, 6))
+    torch.testing.assert_close(first + second, whole, rtol=1e-5, atol=0)
+    for a, b, w in zip(first_grads, second_grads, whole_grads, strict=True):
+        torch.testing.assert_close(a + b, w, rtol=1e-4, atol=1e-6)
+    gen = torch.Generator().manual_seed(3)
+    empty = planner.compute_loss(batch, gen, rows=slice(6, 6))
+    assert float(empty) == 0.0 and not empty.requires_grad
+    assert not torch.equal(gen.get_state(), torch.Generator().manual_seed(3).get_state())
+
+
 def test_the_grasp_target_compares_the_keypoint_with_the_grasp_point_before_the_lift():
     """``keypoint_target="grasp"``: settings that cannot work are refused, a batch without
     grasp points is refused, and the loss is the first keypoint's squared planar distance

@@ -21,8 +21,9 @@ def _one_thread(one_thread):
 def shapes_runs(tmp_path_factory):
     """Blind and EquivDP3 planners trained on the shapes task (where the right chunk depends
     only on the shape in view), EquivDP3 again with the autograd graph on every point
-    ("equivdp3_plain", the encoder's ``winners_backward=False``) and under bf16 autocast
-    ("equivdp3_bf16"), and an unseen test store."""
+    ("equivdp3_plain", the encoder's ``winners_backward=False``), under bf16 autocast
+    ("equivdp3_bf16") and over two data-parallel processes ("equivdp3_two_processes"), and
+    an unseen test store."""
     import torch
 
     threads = torch.get_num_threads()
@@ -37,6 +38,7 @@ def shapes_runs(tmp_path_factory):
     runs = {"blind": ("blind", {}, {}), "equivdp3": ("equivdp3", {}, {})}
     runs["equivdp3_plain"] = ("equivdp3", {"encoder_kwargs": {"winners_backward": False}}, {})
     runs["equivdp3_bf16"] = ("equivdp3", {}, {"precision": "bf16"})
+    runs["equivdp3_two_processes"] = ("equivdp3", {}, {"processes": 2, "num_threads": 1})
     for name, (encoder, overrides, train_overrides) in runs.items():
         cfg = make_config(
             train_set,

@@ -81,3 +81,17 @@ def test_bf16_autocast_trains_like_float32(shapes_runs):
     config = json.loads((shapes_runs["equivdp3_bf16"] / "config.json").read_text())
     assert config["train"]["precision"] == config["stamp"]["precision"] == "bf16"
     assert _error(shapes_runs, "equivdp3_bf16") <= 0.5 * _error(shapes_runs, "blind")
+
+
+def test_two_data_parallel_processes_train_like_one(shapes_runs):
+    """``processes=2``, same seed: each process runs half of every batch and their gradients
+    are summed, so the steps are the one-process steps up to the order of a float sum; the
+    first epoch agrees to round-off, the ends of the curves as above, and it learns."""
+    curves = [
+        [r["train_loss"] for r in read_jsonl(shapes_runs[name] / "train_log.jsonl")]
+        for name in ("equivdp3", "equivdp3_two_processes")
+    ]
+    print("per-epoch loss, one vs two processes:", curves)
+    np.testing.assert_allclose(curves[0][0], curves[1][0], rtol=1e-4)
+    assert_ends_agree(*curves)
+    assert _error(shapes_runs, "equivdp3_two_processes") <= 0.5 * _error(shapes_runs, "blind")

@@ -148,14 +148,15 @@ def apply_deadband(x: torch.Tensor, band: torch.Tensor) -> torch.Tensor:
     return torch.where(stand & banded, torch.zeros_like(x), x)
 
 
-def _masked_square(point: torch.Tensor, target: torch.Tensor, mask: torch.Tensor | None):
-    """Mean squared error of points (B, 2) against targets (B, 2) over the rows where ``mask``
-    (B,) is true (all rows without one; 0 where none is)."""
-    error = (point - target.to(point.dtype)) ** 2
-    if mask is None:
-        return error.mean()
-    keep = mask.to(error.dtype)[:, None]
-    return (error * keep).sum() / (2 * keep.sum()).clamp_min(1.0)
+def _masked_square(
+    point: torch.Tensor, target: torch.Tensor, mask: torch.Tensor | None, rows: slice
+) -> torch.Tensor:
+    """The ``rows``' share of the mean squared error of a batch's points against its
+    targets (B, 2) over the rows where ``mask`` (B,) is true (all rows without one; 0 where
+    none is); ``point`` holds those rows only. Shares of disjoint rows add up to the mean."""
+    error = (point - target[rows].to(point.dtype)) ** 2
+    keep = torch.ones_like(target[:, 0]) if mask is None else mask.to(target.dtype)
+    return (error * keep[rows, None]).sum() / (2 * keep.sum()).clamp_min(1.0)
 
 
 class DP3Planner(nn.Module):
@@ -334,27 +335,40 @@ class DP3Planner(nn.Module):
         return self._train_scheduler, self._infer_scheduler
 
     def compute_loss(
-        self, batch: Mapping[str, torch.Tensor], generator: torch.Generator | None = None
+        self,
+        batch: Mapping[str, torch.Tensor],
+        generator: torch.Generator | None = None,
+        rows: slice | None = None,
     ) -> torch.Tensor:
         """batch: point_cloud (B, T_obs, N, 3), state (B, T_obs, S), action (B, H, A), raw
-        units. Noise and steps are drawn from ``generator`` (on the batch's device)."""
+        units. Noise and steps are drawn from ``generator`` (on the batch's device).
+
+        ``rows``: only those samples go through the encoder and the U-Net, and the result is
+        their share of the whole batch's loss. The noise and steps are still drawn for the
+        whole batch, so shares over disjoint rows add up to the batch's loss and its
+        gradient (data parallelism, ``train/parallel.py``)."""
+        rows = slice(None) if rows is None else rows
         scheduler, _ = self._schedulers()
         x0 = self.action_normalizer.normalize(self.planner_actions(batch))
-        cond = self.condition(batch["point_cloud"], batch["state"])
         b = x0.shape[0]
         noise = torch.randn(x0.shape, generator=generator, device=x0.device, dtype=x0.dtype)
         steps = torch.randint(
             0, scheduler.config.num_train_timesteps, (b,), generator=generator, device=x0.device
         )
-        noisy = scheduler.add_noise(x0, noise, steps)
-        pred = self.unet(noisy, steps, cond)
-        target = x0 if self.config.prediction_type == "sample" else noise
-        loss = F.mse_loss(pred, target)
+        if x0[rows].shape[0] == 0:
+            return x0.new_zeros(())  # an empty share (the draws above keep the generator in step)
+        cond = self.condition(batch["point_cloud"][rows], batch["state"][rows])
+        noisy = scheduler.add_noise(x0[rows], noise[rows], steps[rows])
+        pred = self.unet(noisy, steps[rows], cond)
+        target = (x0 if self.config.prediction_type == "sample" else noise)[rows]
+        loss = F.mse_loss(pred, target, reduction="sum") / x0.numel()
         if self.config.keypoint_goal_weight:
-            loss = loss + self.config.keypoint_goal_weight * self.keypoint_goal_loss(batch)
+            loss = loss + self.config.keypoint_goal_weight * self.keypoint_goal_loss(batch, rows)
         return loss
 
-    def keypoint_goal_loss(self, batch: Mapping[str, torch.Tensor]) -> torch.Tensor:
+    def keypoint_goal_loss(
+        self, batch: Mapping[str, torch.Tensor], rows: slice = slice(None)
+    ) -> torch.Tensor:
         """Mean squared planar distance (m^2) between the encoder's first keypoint in the
         current cloud and the stance goal (command entries 16-17) of the window's current
         step in the current pelvis frame, over the windows whose current step is not in a
@@ -377,8 +391,10 @@ class DP3Planner(nn.Module):
         palms close on the box seen from the current pelvis, is the target, over the windows
         whose current step is before the lift (``before_lift``). Why: a place on the box is
         in the cloud, which a stance goal in front of it is not (docs/results/task1-long-kpgoal,
-        docs/results/task1-deep-grasp)."""
-        keypoint = self.encoder.keypoints(batch["point_cloud"][:, -1])[:, 0, :2]
+        docs/results/task1-deep-grasp).
+
+        ``rows``: the share of those rows' keypoints, as in ``compute_loss``."""
+        keypoint = self.encoder.keypoints(batch["point_cloud"][rows, -1])[:, 0, :2]
         now = self.config.n_obs_steps - 1
         if self.config.keypoint_target == "grasp":
             if "grasp_point" not in batch or "before_lift" not in batch:
@@ -387,13 +403,13 @@ class DP3Planner(nn.Module):
                     "before_lift flag; the batch has none (the training loop adds them)"
                 )
             return _masked_square(
-                keypoint, batch["grasp_point"][:, now], batch["before_lift"][:, now] > 0.5
+                keypoint, batch["grasp_point"][:, now], batch["before_lift"][:, now] > 0.5, rows
             )
         if "place_goal" in batch:
-            return _masked_square(keypoint, batch["place_goal"][:, now], None)
+            return _masked_square(keypoint, batch["place_goal"][:, now], None, rows)
         goal = goal_to_pelvis(batch["action"][:, now : now + 1], batch["state"])
         relative = batch["world_goal"][:, now] < 0.5 if "world_goal" in batch else None
-        return _masked_square(keypoint, goal[:, 0, Command.BASE_GOAL][:, :2], relative)
+        return _masked_square(keypoint, goal[:, 0, Command.BASE_GOAL][:, :2], relative, rows)
 
     # ---------------------------------------------------------------- inference paths
     def set_inference(self, precision: str = "fp32", compile: bool = False) -> str:

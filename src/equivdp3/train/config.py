@@ -53,7 +53,12 @@ class TrainConfig:
     # The run records the resolved one; weights, optimiser and validation stay float32.
     precision: str = "fp32"
     deterministic: bool = False  # torch.use_deterministic_algorithms during the run
-    num_threads: int | None = None  # torch CPU threads during the run (None: unchanged)
+    # torch CPU threads during the run, per process (None: unchanged alone; with
+    # processes > 1, the usable cores shared out)
+    num_threads: int | None = None
+    # data-parallel processes on this machine, each on its share of every batch
+    # (train/parallel.py); the same updates up to float round-off
+    processes: int = 1
     # opt-in: save the planner with spec.Command.deadband(), so a predicted base velocity
     # wholly inside it comes out as zero (a 23-d command dataset only; docs/learning.md,
     # "Tried and not adopted": on Task 1 it did not help)
@@ -81,6 +86,7 @@ class TrainConfig:
             "n_demo": self.n_demo is None or self.n_demo >= 1,
             "max_steps": self.max_steps is None or self.max_steps >= 1,
             "num_threads": self.num_threads is None or self.num_threads >= 1,
+            "processes": self.processes >= 1,
             "snapshot_steps": all(k >= 1 for k in self.snapshot_steps),
             "precision": self.precision in TRAIN_PRECISIONS,
         }

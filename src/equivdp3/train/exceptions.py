@@ -19,3 +19,8 @@ class RunLocked(RuntimeError):
 
 class CheckpointCorrupt(RuntimeError):
     """A training checkpoint that cannot be read back (truncated, damaged, missing)."""
+
+
+class ReplicaFailed(RuntimeError):
+    """A data-parallel training process failed, or the processes disagree (the run's last
+    checkpoint is intact: resume it)."""

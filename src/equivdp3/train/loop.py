@@ -40,6 +40,7 @@ from equivdp3.policy import DP3Planner
 from equivdp3.policy.goal_frame import pelvis_planar
 from equivdp3.spec import COMMAND_DIM, GRASP_SUBTASK, PLACE_GOAL_SUBTASK, TASK_SPECS, Command
 from equivdp3.stamp import stamp
+from equivdp3.train import parallel
 from equivdp3.train.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from equivdp3.train.config import TrainConfig
 from equivdp3.train.exceptions import ResumeMismatch, RunExists, RunLocked, TrainConfigError
@@ -55,9 +56,16 @@ TRAIN_ARTEFACTS = (
     "policy",
     SNAPSHOTS,
 )
-# a run folder may move to another device and thread count, and checkpoint more or less
-# often: none of these change the weights
-RESUME_IGNORES = ("device", "num_threads", "out", "checkpoint_every", "checkpoint_every_steps")
+# a run folder may move to another device, thread or process count, and checkpoint more or
+# less often: none of these change the weights beyond float round-off
+RESUME_IGNORES = (
+    "device",
+    "num_threads",
+    "processes",
+    "out",
+    "checkpoint_every",
+    "checkpoint_every_steps",
+)
 
 
 def resolve_device(name: str) -> torch.device:
@@ -94,6 +102,15 @@ def _torch_settings(deterministic: bool, num_threads: int | None):
     finally:
         torch.use_deterministic_algorithms(before[0])
         torch.set_num_threads(before[1])
+
+
+def _threads(cfg: TrainConfig) -> int | None:
+    """Torch threads per process: the config's, else with several processes this process's
+    threads shared out (a sweep's chain has its share of the cores already), else
+    unchanged (None)."""
+    if cfg.num_threads is not None or cfg.processes == 1:
+        return cfg.num_threads
+    return max(1, torch.get_num_threads() // cfg.processes)
 
 
 def _prepare_directory(out: Path, run_config: dict, resume: bool, force: bool) -> bool:
@@ -272,11 +289,30 @@ def _windows(arrays, ends, policy_cfg) -> WindowDataset:
 
 
 def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitStack) -> _Run | None:
-    """Validate the dataset, draw the split, build the model, then lock (into ``held``) and
-    prepare the run directory; None when ``resume`` finds the run already finished. Bad
-    input fails before anything is written."""
+    """Build the run (``_build``), then lock (into ``held``) and prepare the run directory;
+    None when ``resume`` finds the run already finished. Bad input fails before anything is
+    written."""
+    run, run_config, split = _build(cfg)
+    _lock_run(run.out, held)
+    if _prepare_directory(run.out, run_config, resume, force):
+        return None
+    run.out.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(run.out / "config.json", run_config)
+    atomic_write_json(run.out / "split.json", split.to_dict())
+    return run
+
+
+def _build(cfg: TrainConfig, validation: bool = True) -> tuple[_Run, dict, Any]:
+    """Validate the dataset, draw the split, build the model and fit its normalisers; the
+    run, its config.json and the split. Writes nothing, so every process of a data-parallel
+    run builds its own (``validation=False``: without the held-out windows)."""
     out = Path(cfg.out)
     device = resolve_device(cfg.device)
+    if cfg.processes > 1 and device.type != "cpu":
+        raise TrainConfigError(
+            f"processes={cfg.processes} shares a batch over CPU cores; on {device} train in "
+            "one process (processes=1)"
+        )
     ds = validate(cfg.dataset, check_values=False)
     split = make_split(ds.n_episodes, cfg.n_demo, cfg.val_fraction, cfg.split_seed)
     policy_cfg = cfg.policy.replace(
@@ -364,7 +400,7 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
         "stamp": stamp(
             ds.task,
             device=str(device),
-            threads=cfg.num_threads or torch.get_num_threads(),
+            threads=_threads(cfg) or torch.get_num_threads(),
             precision=precision,
         ),
     }
@@ -379,21 +415,16 @@ def _set_up(cfg: TrainConfig, resume: bool, force: bool, held: contextlib.ExitSt
             array="meta/episode_ends",
         )
     val_data, val_ids = None, np.zeros(0, dtype=np.int64)
-    if split.val:
+    if split.val and validation:
         val_data = _windows(*_load(ds, split.val, policy_cfg), policy_cfg)
         rng = np.random.default_rng(cfg.seed)
         n_val = min(len(val_data), cfg.max_val_windows)
         val_ids = np.sort(rng.choice(len(val_data), size=n_val, replace=False))
-    _lock_run(out, held)
-    if _prepare_directory(out, run_config, resume, force):
-        return None
-    out.mkdir(parents=True, exist_ok=True)
-    atomic_write_json(out / "config.json", run_config)
-    atomic_write_json(out / "split.json", split.to_dict())
     actions = train_data.action_extremes(model.planner_actions)
     model.fit_normalizers(actions, arrays["state"], arrays["point_cloud"])
     title = f"{ds.task} / {cfg.encoder} / n={split.n_demo} / seed {cfg.seed}"
-    return _Run(cfg, out, ds.task, title, device, model, train_data, val_data, val_ids, precision)
+    run = _Run(cfg, out, ds.task, title, device, model, train_data, val_data, val_ids, precision)
+    return run, run_config, split
 
 
 def _optimisation(run: _Run) -> _Optimisation:
@@ -487,44 +518,98 @@ class _EpochSoFar:
         return cls(**part) if part else cls()
 
 
+@dataclass(frozen=True)
+class _Start:
+    """Where the steps begin: epochs and steps done, and the part of the next epoch done
+    before a mid-epoch checkpoint."""
+
+    epoch: int = 0
+    step: int = 0
+    so_far: _EpochSoFar = field(default_factory=_EpochSoFar)
+
+
+def _restore(run: _Run, opt: _Optimisation, resume: bool) -> _Start:
+    """With ``resume``, restore the latest checkpoint (if any) into the model and ``opt``."""
+    ckpt_dir = run.out / "checkpoints"
+    if not resume or latest_checkpoint(ckpt_dir) is None:
+        return _Start()
+    meta = load_checkpoint(ckpt_dir, **_checkpoint_state(opt, run.model))
+    return _Start(int(meta["epoch"]), int(meta["step"]), _EpochSoFar.from_checkpoint(meta))
+
+
 def _train(run: _Run, cfg, resume, progress, stop: _Stop) -> Path:
     opt = _optimisation(run)
-    ckpt_dir = run.out / "checkpoints"
+    start = _restore(run, opt, resume)
     log_path = run.out / "train_log.jsonl"
-    start_epoch, step, so_far = 0, 0, _EpochSoFar()
-    if resume and latest_checkpoint(ckpt_dir) is not None:
-        meta = load_checkpoint(ckpt_dir, **_checkpoint_state(opt, run.model))
-        start_epoch, step = int(meta["epoch"]), int(meta["step"])
-        so_far = _EpochSoFar.from_checkpoint(meta)
     # drop log lines of epochs after the checkpoint (a crash after logging, before saving)
     log = (
-        [r for r in read_jsonl(log_path) if r["epoch"] <= start_epoch] if log_path.exists() else []
+        [r for r in read_jsonl(log_path) if r["epoch"] <= start.epoch] if log_path.exists() else []
     )
     atomic_write_text(log_path, "".join(json.dumps(r, sort_keys=True) + "\n" for r in log))
-    with _torch_settings(cfg.deterministic, cfg.num_threads):
-        _epochs(run, opt, log, start_epoch, step, so_far, progress, stop)
+    threads = _threads(cfg)
+    with (
+        _torch_settings(cfg.deterministic, threads),
+        parallel.start(cfg.processes, _follow, cfg, resume, threads) as team,
+    ):
+        team.check_same_model(run.model)
+        _epochs(run, opt, team, log, start, progress, stop)
     return run.out
+
+
+def _follow(team: parallel.Team, cfg: TrainConfig, resume: bool, threads: int | None) -> None:
+    """A data-parallel process other than the first: the same steps on its share of each
+    batch, writing nothing (process 0 logs, validates, keeps the EMA and checkpoints)."""
+    with _torch_settings(cfg.deterministic, threads):
+        run, _, _ = _build(cfg, validation=False)
+        opt = _optimisation(run)
+        start = _restore(run, opt, resume)
+        team.check_same_model(run.model)
+        run.model.train()
+        step = start.step
+        for epoch in range(start.epoch, cfg.epochs):
+            order = _epoch_order(len(run.train_data), cfg.seed, epoch)
+            first = start.so_far.batches if epoch == start.epoch else 0
+            for b in range(first, opt.steps_per_epoch):
+                if step >= opt.total_steps:
+                    return
+                _step(run, opt, team, order[b * cfg.batch_size : (b + 1) * cfg.batch_size], step)
+                step += 1
+
+
+def _step(run: _Run, opt: _Optimisation, team: parallel.Team, ids, step: int) -> float:
+    """One AdamW step on the batch ``ids`` (this process's share of it, gradients summed
+    over the team) and the schedule's; returns the batch's loss. The EMA is the caller's."""
+    batch = run.train_data.batch(ids, run.device)
+    autocast = torch.autocast(run.device.type, torch.bfloat16, enabled=run.precision == "bf16")
+    opt.optimizer.zero_grad(set_to_none=True)
+    with autocast, team.step_rng(run.cfg.seed, step):
+        loss = run.model.compute_loss(batch, generator=opt.generator, rows=team.rows(len(ids)))
+    if loss.requires_grad:
+        loss.backward()
+    total = team.sum_gradients(run.model.parameters(), loss)
+    opt.optimizer.step()
+    opt.lr_scheduler.step()
+    return total
 
 
 def _epochs(
     run: _Run,
     opt: _Optimisation,
+    team: parallel.Team,
     log: list[dict],
-    start_epoch: int,
-    step: int,
-    so_far: _EpochSoFar,
+    start: _Start,
     progress: bool,
     stop: _Stop,
 ) -> None:
     """The epoch loop: steps, snapshots, per-epoch validation and log line, checkpoints (at
     epoch ends, and every ``checkpoint_every_steps`` inside an epoch), and the final EMA
-    policy. ``so_far`` is the first epoch's part done before a mid-epoch checkpoint."""
+    policy. ``start.so_far`` is the first epoch's part done before a mid-epoch checkpoint."""
     from tqdm.auto import tqdm
 
     cfg, model, out = run.cfg, run.model, run.out
     snapshots = set(cfg.snapshot_steps)
-    autocast = torch.autocast(run.device.type, torch.bfloat16, enabled=run.precision == "bf16")
     train_s = sum(r.get("time_s", 0.0) for r in log)
+    step, so_far = start.step, start.so_far
 
     def save_ema_policy(directory: Path, **extra) -> None:
         with ema_weights(opt.ema, model):
@@ -543,7 +628,7 @@ def _epochs(
     model.train()
     epochs_run = 0
     every = cfg.checkpoint_every_steps
-    for epoch in range(start_epoch, cfg.epochs):
+    for epoch in range(start.epoch, cfg.epochs):
         if step >= opt.total_steps:
             break
         part, so_far = so_far, _EpochSoFar()
@@ -557,17 +642,10 @@ def _epochs(
         losses, samples = part.losses, part.samples
         for b in bar:
             ids = order[b * cfg.batch_size : (b + 1) * cfg.batch_size]
-            batch = run.train_data.batch(ids, run.device)
-            with autocast:
-                loss = model.compute_loss(batch, generator=opt.generator)
-            opt.optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.optimizer.step()
-            opt.lr_scheduler.step()
+            losses.append(_step(run, opt, team, ids, step))
             opt.ema.step(model.parameters())
             step += 1
             samples += len(ids)
-            losses.append(loss.detach().item())
             bar.set_postfix(loss=f"{losses[-1]:.4f}")
             if step in snapshots:
                 elapsed = train_s + time.perf_counter() - t0

@@ -1,0 +1,162 @@
+"""Data parallelism over processes on one machine (``TrainConfig.processes``).
+
+Why: a cpu-preset training step is hundreds of small operations (the U-Net, the AdamW
+update) that a second thread hardly speeds up, while a second process running the same
+step on the other half of the batch does (docs/learning.md, "Training speed"). Each process
+holds the whole model, builds the whole batch and draws the whole batch's noise from the
+shared loss generator, then runs its rows through the network (``compute_loss(rows=...)``,
+its share of the batch's loss); a gloo all-reduce sums the shares' gradients, and every
+process takes the same AdamW step on the same sum. So the processes stay identical, the
+update is the one-process update up to the order of a float sum, and the loss generator's
+state (the one a checkpoint keeps) is the same in every process.
+
+Process 0 is the caller: it logs, validates, keeps the EMA and writes every file. The
+others (``spawn``-started, ``start``) only follow the same steps; they are stopped when
+process 0 leaves, and a follower whose parent dies exits by itself.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime
+import os
+import shutil
+import tempfile
+import threading
+import time
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from equivdp3.train.exceptions import ReplicaFailed
+
+# a follower waits this long for the others at a collective (validation and checkpoints
+# of process 0 happen between two of them)
+TIMEOUT = datetime.timedelta(hours=2)
+
+
+@dataclass
+class Team:
+    """This process's place among the ``world`` processes training one run."""
+
+    rank: int = 0
+    world: int = 1
+    group: Any = None  # the gloo process group (None when alone)
+
+    def rows(self, batch_size: int) -> slice | None:
+        """This process's contiguous share of a batch (None: all of it, alone)."""
+        if self.world == 1:
+            return None
+        return slice(
+            self.rank * batch_size // self.world, (self.rank + 1) * batch_size // self.world
+        )
+
+    @contextlib.contextmanager
+    def step_rng(self, seed: int, step: int) -> Iterator[None]:
+        """The global torch RNG inside a parallel step (pointnet_aug draws its rotations from
+        it) comes from (seed, step, rank): different in every process, and a function of
+        the step, so a resumed run draws what an uninterrupted one does. Alone: untouched."""
+        if self.world == 1:
+            yield
+            return
+        with torch.random.fork_rng(devices=[]):
+            state = np.random.SeedSequence([seed, step, self.rank]).generate_state(2, np.uint32)
+            torch.manual_seed(int(state[0]) << 31 | int(state[1]) >> 1)
+            yield
+
+    def sum_gradients(self, parameters: Iterable[torch.nn.Parameter], loss: torch.Tensor) -> float:
+        """Replace every gradient by its sum over the processes (a parameter without one,
+        e.g. in a process whose share of a short last batch is empty, adds zeros); returns
+        the summed loss, the whole batch's. One all-reduce of one flat buffer."""
+        if self.world == 1:
+            return float(loss.detach())
+        params = list(parameters)
+        grads = [torch.zeros_like(p) if p.grad is None else p.grad for p in params]
+        flat = torch.cat([g.reshape(-1) for g in grads] + [loss.detach().reshape(1).to(grads[0])])
+        self._all_reduce(flat)
+        offset = 0
+        for p in params:
+            p.grad = flat[offset : offset + p.numel()].view_as(p)
+            offset += p.numel()
+        return float(flat[-1])
+
+    def check_same_model(self, model: torch.nn.Module) -> None:
+        """Every process starts from the same weights, normalisers and gradient set (each
+        builds and resumes its model itself); raises where one differs."""
+        if self.world == 1:
+            return
+        tensors = list(model.state_dict().values())
+        sums = torch.stack([t.detach().double().sum() for t in tensors] + [torch.tensor(0.0)])
+        sums[-1] = len(tensors)
+        low, high = sums.clone(), sums.clone()
+        self._all_reduce(low, torch.distributed.ReduceOp.MIN)
+        self._all_reduce(high, torch.distributed.ReduceOp.MAX)
+        if not torch.equal(low, high):
+            raise ReplicaFailed(
+                "the training processes built different models (weights or normalisers "
+                "differ); the dataset or the code changed under a process"
+            )
+
+    def _all_reduce(self, tensor: torch.Tensor, op=None) -> None:
+        opts = torch.distributed.AllreduceOptions()
+        opts.reduceOp = torch.distributed.ReduceOp.SUM if op is None else op
+        try:
+            self.group.allreduce([tensor], opts).wait()
+        except RuntimeError as err:
+            raise ReplicaFailed(
+                f"process {self.rank} of {self.world} lost the others mid-step ({err}); their "
+                "errors are printed above. Resume the run from its last checkpoint."
+            ) from None
+
+
+def _group(store_path: str, rank: int, world: int):
+    store = torch.distributed.FileStore(store_path, world)
+    return torch.distributed.ProcessGroupGloo(store, rank, world, TIMEOUT)
+
+
+@contextlib.contextmanager
+def start(world: int, follower: Callable[..., None], *args: Any) -> Iterator[Team]:
+    """Start ``world - 1`` processes running ``follower(team, *args)`` (a module-level
+    function: they are spawned) and yield process 0's team; stop them on leaving."""
+    if world == 1:
+        yield Team()
+        return
+    import torch.multiprocessing as mp
+
+    scratch = Path(tempfile.mkdtemp(prefix="equivdp3-team-"))
+    store = str(scratch / "store")
+    ctx = mp.get_context("spawn")
+    processes = [
+        ctx.Process(
+            target=_follow,
+            args=(store, rank, world, os.getpid(), follower, args),
+            daemon=True,
+        )
+        for rank in range(1, world)
+    ]
+    try:
+        for p in processes:
+            p.start()
+        yield Team(0, world, _group(store, 0, world))
+    finally:
+        for p in processes:
+            p.terminate()
+        for p in processes:
+            p.join()
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _follow(store: str, rank: int, world: int, parent: int, follower, args) -> None:
+    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
+    follower(Team(rank, world, _group(store, rank, world)), *args)
+
+
+def _exit_with_parent(parent: int) -> None:
+    """A follower blocked in a collective would outlive a killed process 0; leave with it."""
+    while os.getppid() == parent:
+        time.sleep(1.0)
+    os._exit(1)

@@ -1,0 +1,100 @@
+"""Data-parallel training (``TrainConfig.processes``): the processes take the one-process
+steps, a resumed run matches an uninterrupted one, and a failed process stops the run."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+from safetensors.torch import load_file
+from synthetic import TINY_PLANNER, make_shapes_dataset
+
+from equivdp3.io import read_jsonl
+from equivdp3.train import TrainConfigError, make_config, parallel, train
+from equivdp3.train.exceptions import ReplicaFailed
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    return make_shapes_dataset(tmp_path_factory.mktemp("d") / "shapes.zarr", n_episodes=10)
+
+
+def config(dataset, out, **kw):
+    fields = dict(
+        encoder="equivdp3",
+        preset="cpu",
+        epochs=3,
+        batch_size=8,
+        warmup_steps=2,
+        n_demo=6,
+        checkpoint_every=1,
+        num_threads=1,
+        policy_overrides=TINY_PLANNER,
+    )
+    fields.update(kw)
+    return make_config(dataset, out, **fields)
+
+
+def weights(run):
+    return load_file(str(run / "policy" / "model.safetensors"))
+
+
+def test_two_processes_take_the_steps_of_one(dataset, tmp_path):
+    """Same seed, EquivDP3 (the graph on the pool winners): every epoch's loss and the final
+    weights agree to float round-off (the halves' gradients are summed, not the batch's)."""
+    one = train(config(dataset, tmp_path / "one"), progress=False)
+    two = train(config(dataset, tmp_path / "two", processes=2), progress=False)
+    log_one, log_two = read_jsonl(one / "train_log.jsonl"), read_jsonl(two / "train_log.jsonl")
+    assert [r["step"] for r in log_two] == [r["step"] for r in log_one]
+    for a, b in zip(log_one, log_two, strict=True):
+        assert b["train_loss"] == pytest.approx(a["train_loss"], rel=1e-5)
+        assert b["val_loss"] == pytest.approx(a["val_loss"], rel=1e-5)
+    a, b = weights(one), weights(two)
+    for k in a:
+        np.testing.assert_allclose(b[k].float(), a[k].float(), rtol=0, atol=1e-5, err_msg=k)
+    recorded = json.loads((two / "config.json").read_text())
+    assert recorded["train"]["processes"] == 2 and recorded["stamp"]["threads"] == 1
+
+
+def test_an_interrupted_two_process_run_resumes_to_the_uninterrupted_weights(dataset, tmp_path):
+    """pointnet_aug draws its rotations from the global RNG: each process's come from
+    (seed, step, rank), so a run stopped inside an epoch resumes to the same weights."""
+    kw = dict(encoder="pointnet_aug", processes=2, deterministic=True)
+    full = train(config(dataset, tmp_path / "full", **kw), progress=False)
+    per_epoch = read_jsonl(full / "train_log.jsonl")[0]["step"]
+    part = tmp_path / "part"
+    stop = per_epoch + per_epoch // 2
+    train(
+        config(dataset, part, checkpoint_every_steps=2, **kw),
+        progress=False,
+        stop_after_steps=stop,
+    )
+    assert not (part / "policy").exists()
+    train(config(dataset, part, **kw), progress=False, resume=True)
+    a, b = weights(full), weights(part)
+    for k in a:
+        np.testing.assert_allclose(b[k].numpy(), a[k].numpy(), rtol=0, atol=1e-6, err_msg=k)
+    # and the halves drew different rotations: one process's run differs beyond round-off
+    alone = train(config(dataset, tmp_path / "alone", **{**kw, "processes": 1}), progress=False)
+    assert not np.allclose(weights(alone)["unet.head.1.bias"], a["unet.head.1.bias"], atol=1e-5)
+
+
+def test_a_process_count_needs_at_least_one_and_a_cpu(dataset, tmp_path):
+    with pytest.raises(TrainConfigError, match="processes"):
+        config(dataset, tmp_path / "x", processes=0)
+    with pytest.raises(TrainConfigError, match="CPU cores"):
+        train(config(dataset, tmp_path / "x", processes=2, device="meta"), progress=False)
+    assert not (tmp_path / "x").exists()
+
+
+def _fail(team: parallel.Team) -> None:
+    raise RuntimeError("this follower fails on purpose")
+
+
+def test_a_failed_process_stops_the_others_with_a_clear_error():
+    with parallel.start(2, _fail) as team, pytest.raises(ReplicaFailed, match="lost the others"):
+        weight = torch.nn.Parameter(torch.ones(3))
+        (weight.sum() * 2).backward()
+        team.sum_gradients([weight], torch.tensor(1.0))
