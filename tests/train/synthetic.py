@@ -8,9 +8,35 @@ from __future__ import annotations
 import numpy as np
 
 from equivdp3.data import DatasetWriter
+from equivdp3.train import make_config
 
 # planner overrides small enough for tests that train for real (tests/train, tests/faults)
 TINY_PLANNER = {"down_dims": (16, 32, 64), "step_embed_dim": 16}
+
+
+def tiny_config(dataset, out, **overrides):
+    """A three-epoch run of the tiny planner on six demos of ``dataset``, deterministic,
+    checkpointing every epoch; pointnet_aug, whose rotations draw from the global RNG, so
+    exact resume must restore it."""
+    fields = dict(
+        encoder="pointnet_aug",
+        preset="cpu",
+        epochs=3,
+        batch_size=8,
+        warmup_steps=2,
+        n_demo=6,
+        checkpoint_every=1,
+        deterministic=True,
+        policy_overrides=TINY_PLANNER,
+    )
+    return make_config(dataset, out, **{**fields, **overrides})
+
+
+def policy_weights(run) -> dict:
+    from safetensors.torch import load_file
+
+    return load_file(str(run / "policy" / "model.safetensors"))
+
 
 ATTRS = {
     "task": "synthetic_shapes",

@@ -8,11 +8,11 @@ import json
 import numpy as np
 import pytest
 import torch
-from safetensors.torch import load_file
-from synthetic import TINY_PLANNER, make_shapes_dataset
+from synthetic import make_shapes_dataset, tiny_config
+from synthetic import policy_weights as weights
 
 from equivdp3.io import read_jsonl
-from equivdp3.train import TrainConfigError, make_config, parallel, train
+from equivdp3.train import TrainConfigError, parallel, train
 from equivdp3.train.exceptions import ReplicaFailed
 
 
@@ -22,23 +22,7 @@ def dataset(tmp_path_factory):
 
 
 def config(dataset, out, **kw):
-    fields = dict(
-        encoder="equivdp3",
-        preset="cpu",
-        epochs=3,
-        batch_size=8,
-        warmup_steps=2,
-        n_demo=6,
-        checkpoint_every=1,
-        num_threads=1,
-        policy_overrides=TINY_PLANNER,
-    )
-    fields.update(kw)
-    return make_config(dataset, out, **fields)
-
-
-def weights(run):
-    return load_file(str(run / "policy" / "model.safetensors"))
+    return tiny_config(dataset, out, **{"encoder": "equivdp3", "num_threads": 1, **kw})
 
 
 def test_two_processes_take_the_steps_of_one(dataset, tmp_path):
@@ -61,7 +45,7 @@ def test_two_processes_take_the_steps_of_one(dataset, tmp_path):
 def test_an_interrupted_two_process_run_resumes_to_the_uninterrupted_weights(dataset, tmp_path):
     """pointnet_aug draws its rotations from the global RNG: each process's come from
     (seed, step, rank), so a run stopped inside an epoch resumes to the same weights."""
-    kw = dict(encoder="pointnet_aug", processes=2, deterministic=True)
+    kw = dict(encoder="pointnet_aug", processes=2)
     full = train(config(dataset, tmp_path / "full", **kw), progress=False)
     per_epoch = read_jsonl(full / "train_log.jsonl")[0]["step"]
     part = tmp_path / "part"

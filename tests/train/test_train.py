@@ -10,12 +10,14 @@ import torch
 import zarr
 from safetensors.torch import load_file
 from synthetic import TINY_PLANNER, make_shapes_dataset
+from synthetic import policy_weights as weights
+from synthetic import tiny_config as config
 
 from equivdp3.data import DatasetError, NotEnoughEpisodes
 from equivdp3.io import read_jsonl
 from equivdp3.policy import DP3Planner, PolicyConfigError
 from equivdp3.spec import COMMAND_DIM, STATE_DIM, Command
-from equivdp3.train import ResumeMismatch, RunExists, TrainConfigError, make_config, train
+from equivdp3.train import ResumeMismatch, RunExists, TrainConfigError, train
 from equivdp3.train.windows import window_indices
 
 TINY = TINY_PLANNER
@@ -24,26 +26,6 @@ TINY = TINY_PLANNER
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
     return make_shapes_dataset(tmp_path_factory.mktemp("d") / "shapes.zarr", n_episodes=10)
-
-
-def config(dataset, out, **kw):
-    fields = dict(
-        encoder="pointnet_aug",  # its rotations draw from the global RNG: resume must restore it
-        preset="cpu",
-        epochs=3,
-        batch_size=8,
-        warmup_steps=2,
-        n_demo=6,
-        checkpoint_every=1,
-        deterministic=True,
-        policy_overrides=TINY,
-    )
-    fields.update(kw)
-    return make_config(dataset, out, **fields)
-
-
-def weights(run):
-    return load_file(str(run / "policy" / "model.safetensors"))
 
 
 def test_interrupted_and_resumed_run_equals_uninterrupted(dataset, tmp_path):
