@@ -33,7 +33,11 @@ from equivdp3.spec import COMMAND_DIM, STATE_DIM
 from equivdp3.train import make_config, train
 
 SETTINGS = {  # name: (train overrides, encoder kwargs)
-    "every point, 1 thread": ({"num_threads": 1}, {"winners_backward": False}),
+    # the code before the fast paths: the graph on every point, torch's default AdamW
+    "every point, 1 thread": (
+        {"num_threads": 1, "fused_optimizer": False},
+        {"winners_backward": False},
+    ),
     "winners, 1 thread": ({"num_threads": 1}, {}),
     "winners, 2 threads": ({"num_threads": 2}, {}),
     "winners, 2 processes x 1 thread": ({"num_threads": 1, "processes": 2}, {}),
@@ -61,21 +65,26 @@ def synthetic_store(path: Path, episodes: int = 8, length: int = 120) -> Path:
     return path
 
 
+def accepts(encoder: str, kwargs: dict) -> bool:
+    from equivdp3 import encoders
+
+    try:
+        encoders.encoder_class(encoder)(**kwargs)
+    except TypeError:
+        return False
+    return True
+
+
 def run(args, store: Path, scratch: Path) -> dict[str, dict[str, float]]:
     """{encoder: {setting: samples/s}}, every (encoder, setting) trained in turn within each
     repeat."""
-    import inspect
-
-    from equivdp3 import encoders
-
     rates: dict[tuple[str, str], list[float]] = {}
     for repeat in range(args.repeats):
         for name in args.encoders:
-            init = inspect.signature(encoders.encoder_class(name).__init__)
             for setting, (overrides, kwargs) in SETTINGS.items():
-                if kwargs and "winners_backward" not in init.parameters:
+                if kwargs and not accepts(name, kwargs):
                     continue  # no max-pool graph to put on every point
-                out = scratch / f"{name}-{len(rates)}-{repeat}"
+                out = scratch / f"{name}-{setting}-{repeat}".replace(" ", "_")
                 cfg = make_config(
                     store,
                     out,

@@ -26,10 +26,13 @@ def config(dataset, out, **kw):
 
 
 def test_two_processes_take_the_steps_of_one(dataset, tmp_path):
-    """Same seed, EquivDP3 (the graph on the pool winners): every epoch's loss and the final
-    weights agree to float round-off (the halves' gradients are summed, not the batch's)."""
-    one = train(config(dataset, tmp_path / "one"), progress=False)
-    two = train(config(dataset, tmp_path / "two", processes=2), progress=False)
+    """Same seed: every epoch's loss and the final weights agree to float round-off (the
+    halves' gradients are summed, not the batch's). The blind control, whose loss is smooth
+    in the weights: with a cloud encoder round-off can flip a max-pool winner or a VN gate,
+    after which the runs part (measured on EquivDP3 here: the fused and the default AdamW
+    kernel part at step 8 of 12); tests/train/test_learning.py compares those curves."""
+    one = train(config(dataset, tmp_path / "one", encoder="blind"), progress=False)
+    two = train(config(dataset, tmp_path / "two", encoder="blind", processes=2), progress=False)
     log_one, log_two = read_jsonl(one / "train_log.jsonl"), read_jsonl(two / "train_log.jsonl")
     assert [r["step"] for r in log_two] == [r["step"] for r in log_one]
     for a, b in zip(log_one, log_two, strict=True):

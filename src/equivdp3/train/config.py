@@ -59,6 +59,9 @@ class TrainConfig:
     # data-parallel processes on this machine, each on its share of every batch
     # (train/parallel.py); the same updates up to float round-off
     processes: int = 1
+    # AdamW's fused kernel: one pass over each parameter instead of one operation per
+    # tensor and step, the same update up to round-off (False: torch's default kernel)
+    fused_optimizer: bool = True
     # opt-in: save the planner with spec.Command.deadband(), so a predicted base velocity
     # wholly inside it comes out as zero (a 23-d command dataset only; docs/learning.md,
     # "Tried and not adopted": on Task 1 it did not help)

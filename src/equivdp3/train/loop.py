@@ -62,6 +62,7 @@ RESUME_IGNORES = (
     "device",
     "num_threads",
     "processes",
+    "fused_optimizer",
     "out",
     "checkpoint_every",
     "checkpoint_every_steps",
@@ -437,7 +438,11 @@ def _optimisation(run: _Run) -> _Optimisation:
     if cfg.max_steps is not None:
         total_steps = min(total_steps, cfg.max_steps)
     optimizer = torch.optim.AdamW(
-        model.parameters(), lr=cfg.lr, betas=cfg.betas, weight_decay=cfg.weight_decay
+        model.parameters(),
+        lr=cfg.lr,
+        betas=cfg.betas,
+        weight_decay=cfg.weight_decay,
+        fused=cfg.fused_optimizer,
     )
     lr_scheduler = get_cosine_schedule_with_warmup(
         optimizer, min(cfg.warmup_steps, total_steps), total_steps
