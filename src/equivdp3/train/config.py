@@ -54,7 +54,7 @@ class TrainConfig:
     precision: str = "fp32"
     deterministic: bool = False  # torch.use_deterministic_algorithms during the run
     # torch CPU threads during the run, per process (None: unchanged alone; with
-    # processes > 1, the usable cores shared out)
+    # processes > 1, this process's threads shared out)
     num_threads: int | None = None
     # data-parallel processes on this machine, each on its share of every batch
     # (train/parallel.py); the same updates up to float round-off
