@@ -76,7 +76,7 @@ def test_a_process_count_needs_at_least_one_and_a_cpu(dataset, tmp_path):
     assert not (tmp_path / "x").exists()
 
 
-def _fail(team: parallel.Team) -> None:
+def _fail(team: parallel.Team, *args) -> None:
     raise RuntimeError("this follower fails on purpose")
 
 
@@ -85,3 +85,20 @@ def test_a_failed_process_stops_the_others_with_a_clear_error():
         weight = torch.nn.Parameter(torch.ones(3))
         (weight.sum() * 2).backward()
         team.sum_gradients([weight], torch.tensor(1.0))
+
+
+def _explode():
+    raise RuntimeError("this argument cannot be rebuilt in the new process")
+
+
+class _BrokenInChild:
+    """Pickles, but rebuilding it raises: the follower dies before it joins."""
+
+    def __reduce__(self):
+        return (_explode, ())
+
+
+def test_a_process_that_dies_before_joining_is_reported_not_waited_for():
+    """The gloo rendezvous would wait out its timeout (hours) for it."""
+    with pytest.raises(ReplicaFailed, match="exited"), parallel.start(2, _fail, _BrokenInChild()):
+        pass

@@ -113,9 +113,24 @@ class Team:
             ) from None
 
 
-def _group(store_path: str, rank: int, world: int):
-    store = torch.distributed.FileStore(store_path, world)
+def _group(store, rank: int, world: int):
     return torch.distributed.ProcessGroupGloo(store, rank, world, TIMEOUT)
+
+
+def _await_followers(store, processes) -> None:
+    """Wait until every follower has started (its key in the store): the gloo rendezvous
+    itself would wait out TIMEOUT for one that died first (an import error, say)."""
+    for rank, process in enumerate(processes, start=1):
+        while True:
+            try:
+                store.wait([f"started/{rank}"], datetime.timedelta(seconds=1))
+                break
+            except RuntimeError:  # the store's wait timed out
+                if not process.is_alive():
+                    raise ReplicaFailed(
+                        f"training process {rank} exited (code {process.exitcode}) before it "
+                        "joined; its error is printed above"
+                    ) from None
 
 
 @contextlib.contextmanager
@@ -128,19 +143,21 @@ def start(world: int, follower: Callable[..., None], *args: Any) -> Iterator[Tea
     import torch.multiprocessing as mp
 
     scratch = Path(tempfile.mkdtemp(prefix="equivdp3-team-"))
-    store = str(scratch / "store")
+    path = str(scratch / "store")
     ctx = mp.get_context("spawn")
     processes = [
         ctx.Process(
             target=_follow,
-            args=(store, rank, world, os.getpid(), follower, args),
+            args=(path, rank, world, os.getpid(), follower, args),
             daemon=True,
         )
         for rank in range(1, world)
     ]
     try:
+        store = torch.distributed.FileStore(path, world)
         for p in processes:
             p.start()
+        _await_followers(store, processes)
         yield Team(0, world, _group(store, 0, world))
     finally:
         for p in processes:
@@ -150,8 +167,10 @@ def start(world: int, follower: Callable[..., None], *args: Any) -> Iterator[Tea
         shutil.rmtree(scratch, ignore_errors=True)
 
 
-def _follow(store: str, rank: int, world: int, parent: int, follower, args) -> None:
+def _follow(path: str, rank: int, world: int, parent: int, follower, args) -> None:
     threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
+    store = torch.distributed.FileStore(path, world)
+    store.set(f"started/{rank}", "1")
     follower(Team(rank, world, _group(store, rank, world)), *args)
 
 
