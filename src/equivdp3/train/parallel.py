@@ -160,9 +160,10 @@ def start(world: int, follower: Callable[..., None], *args: Any) -> Iterator[Tea
         _await_followers(store, processes)
         yield Team(0, world, _group(store, 0, world))
     finally:
-        for p in processes:
+        started = [p for p in processes if p.pid is not None]
+        for p in started:
             p.terminate()
-        for p in processes:
+        for p in started:
             p.join()
         shutil.rmtree(scratch, ignore_errors=True)
 
