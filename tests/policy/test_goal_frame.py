@@ -119,3 +119,32 @@ def test_the_place_frame_moves_only_the_flagged_wrists_xy_and_inverts_exactly():
         carried[:, 9:, wrist.start : wrist.start + 2] += shift
     again = wrists_to_place(carried, place, (goal + shift)[:, None].expand(-1, 16, -1))
     torch.testing.assert_close(again, planned, atol=1e-12, rtol=0)
+
+
+def test_the_keypoint_frame_plans_the_walk_from_the_grasp_point_and_inverts_exactly():
+    """``goal_frame="keypoint"``: the relative steps' goal x, y are planned from an anchor
+    seen from the pelvis (yaw and the world steps as in the subtask frame), the same anchor
+    given back restores the command, and a box moved along the shelf with its stance (the
+    grasp point and the goal together) leaves the planned window unchanged."""
+    g = torch.Generator().manual_seed(4)
+    x, y, yaw = (torch.rand(8, generator=g, dtype=torch.float64) * 4 - 2 for _ in range(3))
+    state = _state(x, y, yaw)
+    action = _actions(8, torch.rand(8, 16, 3, generator=g, dtype=torch.float64) * 4 - 2)
+    world = torch.zeros(8, 16, dtype=torch.bool)
+    world[:, 10:] = True
+    anchor = torch.rand(8, 2, generator=g, dtype=torch.float64)
+    planned = to_planned(action, state, world, anchor)
+    subtask = to_planned(action, state, world)
+    goal = range(COMMAND_DIM)[Command.BASE_GOAL]
+    torch.testing.assert_close(
+        planned[:, :10, goal[:2]], subtask[:, :10, goal[:2]] - anchor[:, None]
+    )
+    others = [i for i in range(COMMAND_DIM + 1) if i not in goal[:2]]
+    assert torch.equal(planned[:, :10][..., others], subtask[:, :10][..., others])
+    assert torch.equal(planned[:, 10:], subtask[:, 10:])
+    torch.testing.assert_close(from_planned(planned, state, anchor), action, atol=1e-12, rtol=0)
+    along = torch.stack([-torch.sin(yaw), torch.cos(yaw)], -1) * 0.3  # 30 cm along the pelvis's y
+    moved = action.clone()
+    moved[..., goal[:2]] += along[:, None]
+    again = to_planned(moved, state, world, anchor + torch.tensor([0.0, 0.3], dtype=torch.float64))
+    torch.testing.assert_close(again[:, :10], planned[:, :10], atol=1e-12, rtol=0)

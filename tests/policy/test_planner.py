@@ -544,6 +544,40 @@ def test_the_place_frame_plans_the_carry_relative_to_the_first_keypoint(monkeypa
     torch.testing.assert_close(sampled[:, 4:, others], window[:, 4:, others])
 
 
+def test_the_keypoint_frame_plans_the_walk_relative_to_the_first_keypoint(monkeypatch):
+    """``goal_frame="keypoint"``: settings that cannot work are refused; training needs the
+    batch's world flags and grasp points; and sampling reads an unflagged step's goal x, y
+    as seen from the first keypoint of the current cloud, a flagged one as in the world."""
+    from equivdp3.policy.goal_frame import GOAL_XY, goal_to_world
+    from equivdp3.spec import COMMAND_DIM, STATE_DIM
+
+    grasp = dict(keypoint_goal_weight=1.0, keypoint_target="grasp")
+    with pytest.raises(PolicyConfigError, match="keypoint_target='grasp'"):
+        preset("cpu", goal_frame="keypoint", keypoint_goal_weight=1.0)
+    with pytest.raises(PolicyConfigError, match="choose one"):
+        preset("cpu", goal_frame="keypoint", wrist_frame="place", keypoint_goal_weight=1.0)
+    torch.manual_seed(0)
+    small = dict(TINY, action_dim=COMMAND_DIM, state_dim=STATE_DIM, horizon=8, n_action_steps=4)
+    cfg = preset("cpu", encoder="equivdp3_attention", goal_frame="keypoint", **grasp, **small)
+    assert cfg.planned_dim == COMMAND_DIM + 1
+    planner = DP3Planner(cfg, seed=0)
+    points, state = torch.randn(2, 2, 32, 3), torch.randn(2, 2, STATE_DIM)
+    batch = {"state": state, "action": torch.randn(2, 8, COMMAND_DIM)}
+    batch["world_goal"] = torch.zeros(2, 8)
+    with pytest.raises(PolicyConfigError, match="grasp_point"):
+        planner.planner_actions(batch)
+    window = torch.rand(2, 8, COMMAND_DIM + 1) * 2 - 1
+    window[..., -1] = torch.tensor([0.0] * 5 + [1.0] * 3)  # the carry from step 5 on
+    monkeypatch.setattr(planner, "denoise", lambda cond, noise: window.clone())
+    monkeypatch.setattr(planner.action_normalizer, "unnormalize", lambda x: x)
+    sampled = planner.sample(points, state, return_window=True)
+    keypoint = planner.encoder.keypoints(points[:, -1])[:, 0, :2]
+    shifted = window[..., :-1].clone()
+    shifted[..., GOAL_XY] += keypoint[:, None]
+    torch.testing.assert_close(sampled[:, :5], goal_to_world(shifted, state)[:, :5])
+    torch.testing.assert_close(sampled[:, 5:], window[:, 5:, :-1])
+
+
 def test_shares_of_disjoint_rows_add_up_to_the_batch_loss_and_its_gradient():
     """``compute_loss(rows=...)`` (data-parallel training): the noise and steps are drawn for
     the whole batch, the masked keypoint term divides by the whole batch's count, so two

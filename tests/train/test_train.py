@@ -291,32 +291,22 @@ def _walking_states(rng, length):
     return state
 
 
-def test_the_grasp_target_trains_on_the_grasp_point_seen_from_each_pelvis(tmp_path, monkeypatch):
-    """``keypoint_target="grasp"``: each window's current step brings the grasp point (the
-    mean of the wrist commands at its episode's last grasp step, fixed in the world) seen
-    from that step's pelvis, flagged 1 exactly up to the grasp; a standing task and a store
-    without a grasp refuse the option before anything is written."""
+def _grasp_store(path):
+    """A Task 1 deep store of walking episodes whose first half is the grasp, and per step
+    (keyed by its action) the grasp point seen from its pelvis and whether it is before the
+    lift, computed here from the recorded commands and states."""
     from equivdp3 import geometry as tf
     from equivdp3.policy.goal_frame import pelvis_planar
 
-    over = {**TINY, "keypoint_goal_weight": 1.0, "keypoint_target": "grasp"}
-    kw = dict(encoder="equivdp3_attention", policy_overrides=over)
-    shapes = dict(n_episodes=8, length=40, action_dim=COMMAND_DIM, state_dim=STATE_DIM)
-    standing = make_shapes_dataset(tmp_path / "p.zarr", task="pick_place", **shapes)
-    with pytest.raises(TrainConfigError, match="grasp"):
-        train(config(standing, tmp_path / "a", **kw))
-    no_grasp = make_shapes_dataset(
-        tmp_path / "n.zarr", task="loco_manip_deep", states=_walking_states, **shapes
-    )
-    with pytest.raises(DatasetError, match="no 'grasp' step"):
-        train(config(no_grasp, tmp_path / "b", **kw))
-    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
     store = make_shapes_dataset(
-        tmp_path / "g.zarr",
+        path,
+        n_episodes=8,
+        length=40,
+        action_dim=COMMAND_DIM,
+        state_dim=STATE_DIM,
         task="loco_manip_deep",
         subtasks=("grasp", "carry"),
         states=_walking_states,
-        **shapes,
     )
     root = zarr.open_group(str(store), mode="r")
     actions, states = root["data/action"][:], root["data/state"][:]
@@ -330,6 +320,27 @@ def test_the_grasp_target_trains_on_the_grasp_point_seen_from_each_pelvis(tmp_pa
         for t in range(end - 40, end):
             seen = tf.planar_in_frame(world, pelvis_planar(states[t]))[:2]
             want[tuple(np.round(actions[t], 6))] = (seen, t <= last)
+    return store, want
+
+
+def test_the_grasp_target_trains_on_the_grasp_point_seen_from_each_pelvis(tmp_path, monkeypatch):
+    """``keypoint_target="grasp"``: each window's current step brings the grasp point (the
+    mean of the wrist commands at its episode's last grasp step, fixed in the world) seen
+    from that step's pelvis, flagged 1 exactly up to the grasp; a standing task and a store
+    without a grasp refuse the option before anything is written."""
+    over = {**TINY, "keypoint_goal_weight": 1.0, "keypoint_target": "grasp"}
+    kw = dict(encoder="equivdp3_attention", policy_overrides=over)
+    shapes = dict(n_episodes=8, length=40, action_dim=COMMAND_DIM, state_dim=STATE_DIM)
+    standing = make_shapes_dataset(tmp_path / "p.zarr", task="pick_place", **shapes)
+    with pytest.raises(TrainConfigError, match="grasp"):
+        train(config(standing, tmp_path / "a", **kw))
+    no_grasp = make_shapes_dataset(
+        tmp_path / "n.zarr", task="loco_manip_deep", states=_walking_states, **shapes
+    )
+    with pytest.raises(DatasetError, match="no 'grasp' step"):
+        train(config(no_grasp, tmp_path / "b", **kw))
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+    store, want = _grasp_store(tmp_path / "g.zarr")
     got = []
     original = DP3Planner.keypoint_goal_loss
 
@@ -352,6 +363,53 @@ def test_the_grasp_target_trains_on_the_grasp_point_seen_from_each_pelvis(tmp_pa
         seen, before = want[action]
         np.testing.assert_allclose(point, seen, atol=1e-5)
         assert held == before
+
+
+def test_the_keypoint_frame_plans_the_walk_from_the_grasp_point(tmp_path, monkeypatch):
+    """``goal_frame="keypoint"``: in the grasp (not a world-goal subtask) a window's current
+    step is planned as its stance goal seen from the pelvis less the grasp point seen from
+    there; in the carry as recorded; the trained policy samples finite commands."""
+    from equivdp3 import geometry as tf
+    from equivdp3.policy.goal_frame import GOAL_XY, pelvis_planar
+
+    store, want = _grasp_store(tmp_path / "g.zarr")
+    over = {**TINY, "keypoint_goal_weight": 1.0, "keypoint_target": "grasp"}
+    over["goal_frame"] = "keypoint"
+    got = []
+    original = DP3Planner.planner_actions
+
+    def spy(self, batch):
+        planned = original(self, batch)
+        if "point_cloud" in batch:  # a training batch, not the normaliser's pass
+            now = self.config.action_start
+            rows = (batch["action"][:, now], batch["state"][:, -1], planned[:, now])
+            got.extend(zip(*rows, strict=True))
+        return planned
+
+    monkeypatch.setattr(DP3Planner, "planner_actions", spy)
+    run = train(
+        config(
+            store, tmp_path / "run", epochs=1, encoder="equivdp3_attention", policy_overrides=over
+        )
+    )
+    flags = {float(p[-1]) for *_, p in got}
+    assert flags == {0.0, 1.0}
+    for action, state, planned in got:
+        seen, before = want[tuple(np.round(action.numpy(), 6))]
+        assert float(planned[-1]) == (0.0 if before else 1.0)
+        if before:
+            goal = tf.planar_in_frame(
+                action[Command.BASE_GOAL].double().numpy(), pelvis_planar(state.double().numpy())
+            )
+            np.testing.assert_allclose(planned[GOAL_XY].numpy(), goal[:2] - seen, atol=1e-5)
+        else:
+            torch.testing.assert_close(planned[:-1], action)
+    planner = DP3Planner.from_pretrained(run / "policy")
+    assert planner.config.goal_frame == "keypoint"
+    rng = np.random.default_rng(0)
+    obs = {"point_cloud": rng.normal(size=(64, 3)), "state": rng.normal(size=STATE_DIM)}
+    chunk = planner.predict_action_chunk([obs] * planner.n_obs_steps)
+    assert chunk.shape == (planner.n_action_steps, COMMAND_DIM) and np.isfinite(chunk).all()
 
 
 def test_the_place_frame_trains_on_flags_from_the_carry_on(tmp_path, monkeypatch):

@@ -17,7 +17,7 @@ from equivdp3.policy.exceptions import PolicyConfigError
 AUTO_MIN_PARAMS = 20_000_000  # below this a U-Net is bound by per-op overhead, not weights
 
 CLOUD_NORMALISATIONS = ("none", "isotropic")
-GOAL_FRAMES = ("world", "pelvis", "subtask")  # goal_frame.py
+GOAL_FRAMES = ("world", "pelvis", "subtask", "keypoint")  # goal_frame.py
 WRIST_FRAMES = ("pelvis", "place")  # goal_frame.py
 KEYPOINT_TARGETS = ("goal", "grasp")  # planner.keypoint_goal_loss
 
@@ -64,7 +64,9 @@ class PlannerConfig:
     action_deadband: tuple[float, ...] = ()
     # the frame a stance task's pelvis goal (command entries 16-18) is predicted in: "world"
     # (as recorded), "pelvis" (relative to the current pelvis) or "subtask" (as recorded in
-    # the task's world_goal_subtasks, relative to the pelvis in the others; goal_frame.py)
+    # the task's world_goal_subtasks, relative to the pelvis in the others) or "keypoint"
+    # (as "subtask", the others' x, y relative to the first keypoint, which needs
+    # keypoint_target="grasp" to teach it the grasp point; goal_frame.py)
     goal_frame: str = "world"
     # beyond the paper, off by default (docs/learning.md): the weight of an auxiliary loss
     # that asks the encoder's first keypoint (``keypoints=K``) to lie on the stance goal of
@@ -174,10 +176,16 @@ class PlannerConfig:
                 "wrist_frame='place' reads the place goal off the first keypoint; it needs "
                 "keypoint_target='goal'"
             )
-        if self.wrist_frame == "place" and self.goal_frame == "subtask":
+        if self.wrist_frame == "place" and self.flags_world_goal:
             raise PolicyConfigError(
-                "wrist_frame='place' (a standing task) and goal_frame='subtask' (a stance "
-                "task) each plan a flag entry; choose one"
+                f"wrist_frame='place' (a standing task) and goal_frame={self.goal_frame!r} (a "
+                "stance task) each plan a flag entry; choose one"
+            )
+        if self.goal_frame == "keypoint" and self.keypoint_target != "grasp":
+            raise PolicyConfigError(
+                "goal_frame='keypoint' plans the walk's goal from the first keypoint; it needs "
+                "keypoint_target='grasp' (and keypoint_goal_weight > 0) to teach that keypoint "
+                "the grasp point"
             )
         if self.cloud_normalisation not in CLOUD_NORMALISATIONS:
             raise PolicyConfigError(
@@ -186,10 +194,15 @@ class PlannerConfig:
             )
 
     @property
+    def flags_world_goal(self) -> bool:
+        """Whether each planned step says whether its goal is in the world (goal_frame.py)."""
+        return self.goal_frame in ("subtask", "keypoint")
+
+    @property
     def planned_dim(self) -> int:
-        """Entries per planned step: the command, and for ``goal_frame="subtask"`` or
-        ``wrist_frame="place"`` the flag saying which frame it is in (goal_frame.py)."""
-        return self.action_dim + (self.goal_frame == "subtask" or self.wrist_frame == "place")
+        """Entries per planned step: the command, and for ``goal_frame`` "subtask" or
+        "keypoint" or ``wrist_frame="place"`` the flag saying which frame it is in."""
+        return self.action_dim + (self.flags_world_goal or self.wrist_frame == "place")
 
     @property
     def action_start(self) -> int:

@@ -19,6 +19,15 @@ reads the frame of each step from its own flag. Measured, it is not the default:
 box the relative goal falls inside the stance tracker's stop tolerance and the robot stalls
 (docs/results/task1-long-subtask).
 
+``goal_frame="keypoint"`` is the subtask frame with the relative steps' goal x, y planned
+from the grasp point instead of the pelvis: training subtracts the demo's grasp point seen
+from the current pelvis (the window's ``grasp_point``), ``sample`` adds the first keypoint
+of the current cloud, which ``keypoint_target="grasp"`` teaches to lie on it. Why: the
+stance in front of a box is the box's grasp point plus an offset nearly the same in every
+demo, so the U-Net plans a near-constant offset, neither composing a world pose from a
+keypoint it sees from the pelvis (the world goal) nor shrinking towards zero as the robot
+nears the box (the subtask frame's stall); where the box is comes from an equivariant point.
+
 ``PlannerConfig.wrist_frame="place"`` does the same for the wrists of a task that stands
 (Task 2): from the carry on (the window's ``place_frame`` flags, 1 there), both wrists' x, y
 are planned relative to the place goal, elsewhere as recorded, with the flag appended.
@@ -67,20 +76,44 @@ def goal_to_world(action: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
     return _reframe(action, state, tf.planar_from_frame)
 
 
-def to_planned(action: torch.Tensor, state: torch.Tensor, world: torch.Tensor) -> torch.Tensor:
+GOAL_XY = [Command.BASE_GOAL.start, Command.BASE_GOAL.start + 1]
+
+
+def _shift_goal(action: torch.Tensor, anchor: torch.Tensor | None, sign: float) -> torch.Tensor:
+    """action (B, H, A) with ``sign * anchor`` (B, 2) added to every step's goal x, y (a copy;
+    ``action`` itself where there is no anchor)."""
+    if anchor is None:
+        return action
+    out = action.clone()
+    out[..., GOAL_XY] = action[..., GOAL_XY] + sign * anchor.to(action.dtype)[:, None]
+    return out
+
+
+def to_planned(
+    action: torch.Tensor,
+    state: torch.Tensor,
+    world: torch.Tensor,
+    anchor: torch.Tensor | None = None,
+) -> torch.Tensor:
     """``goal_frame="subtask"``: action (B, H, A) with world goals and world (B, H), 1 where
     the step's goal stays in the world -> (B, H, A + 1), the others' goal relative to the
-    current pelvis and the flag appended."""
+    current pelvis and the flag appended. ``anchor`` (B, 2), a point seen from the current
+    pelvis (``goal_frame="keypoint"``: the grasp point): the others' goal x, y relative to
+    it instead."""
     flag = world.to(action.dtype)[..., None]
-    mixed = torch.where(flag > 0.5, action, goal_to_pelvis(action, state))
-    return torch.cat([mixed, flag], dim=-1)
+    relative = _shift_goal(goal_to_pelvis(action, state), anchor, -1.0)
+    return torch.cat([torch.where(flag > 0.5, action, relative), flag], dim=-1)
 
 
-def from_planned(planned: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
+def from_planned(
+    planned: torch.Tensor, state: torch.Tensor, anchor: torch.Tensor | None = None
+) -> torch.Tensor:
     """The inverse of ``to_planned`` for a sampled window (B, H, A + 1) -> (B, H, A) with
-    world goals: a step's goal is read as world where its flag is above one half."""
+    world goals: a step's goal is read as world where its flag is above one half, else as
+    relative to the pelvis, or to ``anchor`` (the first keypoint, for "keypoint")."""
     action, flag = planned[..., :-1], planned[..., -1:]
-    return torch.where(flag > 0.5, action, goal_to_world(action, state))
+    relative = goal_to_world(_shift_goal(action, anchor, 1.0), state)
+    return torch.where(flag > 0.5, action, relative)
 
 
 WRIST_XY = [Command.LEFT_WRIST_POS.start, Command.LEFT_WRIST_POS.start + 1]

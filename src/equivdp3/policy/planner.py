@@ -293,13 +293,17 @@ class DP3Planner(nn.Module):
         frame = self.config.goal_frame
         if frame == "pelvis":
             return goal_to_pelvis(batch["action"], batch["state"])
-        if frame == "subtask":
-            if "world_goal" not in batch:
+        if self.config.flags_world_goal:
+            needs = ("world_goal", "grasp_point") if frame == "keypoint" else ("world_goal",)
+            if any(key not in batch for key in needs):
                 raise PolicyConfigError(
-                    "goal_frame='subtask' trains on each step's world_goal flag; the batch "
-                    "has none (the training loop adds it from the store's subtasks)"
+                    f"goal_frame={frame!r} trains on each step's {' and '.join(needs)}; the "
+                    "batch lacks them (the training loop adds them from the store)"
                 )
-            return to_planned(batch["action"], batch["state"], batch["world_goal"])
+            anchor = (
+                batch["grasp_point"][:, self.config.action_start] if frame == "keypoint" else None
+            )
+            return to_planned(batch["action"], batch["state"], batch["world_goal"], anchor)
         return batch["action"]
 
     def condition(self, points: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
@@ -459,15 +463,20 @@ class DP3Planner(nn.Module):
             x = goal_to_world(x, state)
         elif c.goal_frame == "subtask":
             x = from_planned(x, state)
+        elif c.goal_frame == "keypoint":
+            x = from_planned(x, state, self._first_keypoint(points))
         if c.wrist_frame == "place":
-            goal = self.encoder.keypoints(points[:, -1].to(self.device))[:, 0, :2]
-            x = wrists_from_place(x, goal.to(x.dtype))
+            x = wrists_from_place(x, self._first_keypoint(points).to(x.dtype))
         if c.action_deadband:
             x = apply_deadband(x, torch.tensor(c.action_deadband, dtype=x.dtype, device=x.device))
         self.train(was_training)
         if return_window:
             return x
         return x[:, c.action_start : c.action_start + c.n_action_steps]
+
+    def _first_keypoint(self, points: torch.Tensor) -> torch.Tensor:
+        """points (B, T_obs, N, 3) -> the current cloud's first keypoint, x and y (B, 2)."""
+        return self.encoder.keypoints(points[:, -1].to(self.device))[:, 0, :2]
 
     @torch.inference_mode()
     def denoise(self, cond: torch.Tensor, noise: torch.Tensor) -> torch.Tensor:

@@ -252,8 +252,9 @@ def _grasp_points(ds, arrays, episodes, ends) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _load(ds, episodes, policy_cfg) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """The episodes' arrays, with each step's ``world_goal`` flag for ``goal_frame="subtask"``
-    and a stance task's ``keypoint_goal_weight`` (1 in the task's ``world_goal_subtasks``),
+    """The episodes' arrays, with each step's ``world_goal`` flag for ``goal_frame`` "subtask"
+    or "keypoint" and a stance task's ``keypoint_goal_weight`` (1 in the task's
+    ``world_goal_subtasks``),
     or its ``grasp_point`` and ``before_lift`` flag for ``keypoint_target="grasp"``, or a
     standing task's ``place_goal`` (x, y; every step of an episode holds the mean of the
     wrist commands at the last step of its ``PLACE_GOAL_SUBTASK``) and, for
@@ -273,7 +274,7 @@ def _load(ds, episodes, policy_cfg) -> tuple[dict[str, np.ndarray], np.ndarray]:
         arrays["place_goal"] = np.concatenate(goals).astype(np.float32)
         if policy_cfg.wrist_frame == "place":
             arrays["place_frame"] = np.concatenate(frames).astype(np.float32)
-    elif policy_cfg.goal_frame == "subtask" or (
+    elif policy_cfg.flags_world_goal or (
         policy_cfg.keypoint_goal_weight and policy_cfg.keypoint_target == "goal"
     ):
         world = TASK_SPECS[ds.task].world_goal_subtasks
@@ -368,9 +369,9 @@ def _build(cfg: TrainConfig, validation: bool = True) -> tuple[_Run, dict, Any]:
             f"policy.wrist_frame='place' plans the wrists relative to a standing task's place "
             f"goal (spec.PLACE_GOAL_SUBTASK); {ds.task} is not one"
         )
-    if policy_cfg.goal_frame == "subtask" and not TASK_SPECS[ds.task].world_goal_subtasks:
+    if policy_cfg.flags_world_goal and not TASK_SPECS[ds.task].world_goal_subtasks:
         raise TrainConfigError(
-            f"policy.goal_frame='subtask' keeps the goal in the world in the task's "
+            f"policy.goal_frame={policy_cfg.goal_frame!r} keeps the goal in the world in the task's "
             f"world_goal_subtasks; {ds.task} names none (spec.TASK_SPECS)"
         )
     precision = resolve_train_precision(cfg.precision, device)
