@@ -123,9 +123,10 @@ def test_the_place_frame_moves_only_the_flagged_wrists_xy_and_inverts_exactly():
 
 def test_the_keypoint_frame_plans_the_walk_from_the_grasp_point_and_inverts_exactly():
     """``goal_frame="keypoint"``: the relative steps' goal x, y are planned from an anchor
-    seen from the pelvis (yaw and the world steps as in the subtask frame), the same anchor
-    given back restores the command, and a box moved along the shelf with its stance (the
-    grasp point and the goal together) leaves the planned window unchanged."""
+    seen from the pelvis and their yaw as recorded (the world steps as in the subtask
+    frame), the same anchor given back restores the command, and a box moved along the
+    shelf with its stance (the grasp point and the goal together) leaves the planned window
+    unchanged."""
     g = torch.Generator().manual_seed(4)
     x, y, yaw = (torch.rand(8, generator=g, dtype=torch.float64) * 4 - 2 for _ in range(3))
     state = _state(x, y, yaw)
@@ -139,7 +140,8 @@ def test_the_keypoint_frame_plans_the_walk_from_the_grasp_point_and_inverts_exac
     torch.testing.assert_close(
         planned[:, :10, goal[:2]], subtask[:, :10, goal[:2]] - anchor[:, None]
     )
-    others = [i for i in range(COMMAND_DIM + 1) if i not in goal[:2]]
+    assert torch.equal(planned[:, :10, goal[2]], action[:, :10, goal[2]])
+    others = [i for i in range(COMMAND_DIM + 1) if i not in goal]
     assert torch.equal(planned[:, :10][..., others], subtask[:, :10][..., others])
     assert torch.equal(planned[:, 10:], subtask[:, 10:])
     torch.testing.assert_close(from_planned(planned, state, anchor), action, atol=1e-12, rtol=0)

@@ -547,8 +547,9 @@ def test_the_place_frame_plans_the_carry_relative_to_the_first_keypoint(monkeypa
 def test_the_keypoint_frame_plans_the_walk_relative_to_the_first_keypoint(monkeypatch):
     """``goal_frame="keypoint"``: settings that cannot work are refused; training needs the
     batch's world flags and grasp points; and sampling reads an unflagged step's goal x, y
-    as seen from the first keypoint of the current cloud, a flagged one as in the world."""
-    from equivdp3.policy.goal_frame import GOAL_XY, goal_to_world
+    as seen from the first keypoint of the current cloud and its yaw as in the world, a
+    flagged one as in the world."""
+    from equivdp3.policy.goal_frame import GOAL_XY, GOAL_YAW, goal_to_world
     from equivdp3.spec import COMMAND_DIM, STATE_DIM
 
     grasp = dict(keypoint_goal_weight=1.0, keypoint_target="grasp")
@@ -574,7 +575,9 @@ def test_the_keypoint_frame_plans_the_walk_relative_to_the_first_keypoint(monkey
     keypoint = planner.encoder.keypoints(points[:, -1])[:, 0, :2]
     shifted = window[..., :-1].clone()
     shifted[..., GOAL_XY] += keypoint[:, None]
-    torch.testing.assert_close(sampled[:, :5], goal_to_world(shifted, state)[:, :5])
+    want = goal_to_world(shifted, state)
+    want[..., GOAL_YAW] = window[..., GOAL_YAW]
+    torch.testing.assert_close(sampled[:, :5], want[:, :5])
     torch.testing.assert_close(sampled[:, 5:], window[:, 5:, :-1])
 
 

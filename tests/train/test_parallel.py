@@ -81,7 +81,7 @@ def _fail(team: parallel.Team, *args) -> None:
 
 
 def test_a_failed_process_stops_the_others_with_a_clear_error():
-    with parallel.start(2, _fail) as team, pytest.raises(ReplicaFailed, match="lost the others"):
+    with parallel.start(2, 3, _fail) as team, pytest.raises(ReplicaFailed, match="lost the others"):
         weight = torch.nn.Parameter(torch.ones(3))
         (weight.sum() * 2).backward()
         team.sum_gradients([weight], torch.tensor(1.0))
@@ -100,5 +100,8 @@ class _BrokenInChild:
 
 def test_a_process_that_dies_before_joining_is_reported_not_waited_for():
     """The gloo rendezvous would wait out its timeout (hours) for it."""
-    with pytest.raises(ReplicaFailed, match="exited"), parallel.start(2, _fail, _BrokenInChild()):
+    with (
+        pytest.raises(ReplicaFailed, match="exited"),
+        parallel.start(2, 3, _fail, _BrokenInChild()),
+    ):
         pass

@@ -368,9 +368,10 @@ def test_the_grasp_target_trains_on_the_grasp_point_seen_from_each_pelvis(tmp_pa
 def test_the_keypoint_frame_plans_the_walk_from_the_grasp_point(tmp_path, monkeypatch):
     """``goal_frame="keypoint"``: in the grasp (not a world-goal subtask) a window's current
     step is planned as its stance goal seen from the pelvis less the grasp point seen from
-    there; in the carry as recorded; the trained policy samples finite commands."""
+    there, with its yaw as recorded; in the carry as recorded; the trained policy samples
+    finite commands."""
     from equivdp3 import geometry as tf
-    from equivdp3.policy.goal_frame import GOAL_XY, pelvis_planar
+    from equivdp3.policy.goal_frame import GOAL_XY, GOAL_YAW, pelvis_planar
 
     store, want = _grasp_store(tmp_path / "g.zarr")
     over = {**TINY, "keypoint_goal_weight": 1.0, "keypoint_target": "grasp"}
@@ -402,6 +403,7 @@ def test_the_keypoint_frame_plans_the_walk_from_the_grasp_point(tmp_path, monkey
                 action[Command.BASE_GOAL].double().numpy(), pelvis_planar(state.double().numpy())
             )
             np.testing.assert_allclose(planned[GOAL_XY].numpy(), goal[:2] - seen, atol=1e-5)
+            assert float(planned[GOAL_YAW]) == float(action[Command.BASE_GOAL][2])
         else:
             torch.testing.assert_close(planned[:-1], action)
     planner = DP3Planner.from_pretrained(run / "policy")

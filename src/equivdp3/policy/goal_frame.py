@@ -20,13 +20,16 @@ box the relative goal falls inside the stance tracker's stop tolerance and the r
 (docs/results/task1-long-subtask).
 
 ``goal_frame="keypoint"`` is the subtask frame with the relative steps' goal x, y planned
-from the grasp point instead of the pelvis: training subtracts the demo's grasp point seen
-from the current pelvis (the window's ``grasp_point``), ``sample`` adds the first keypoint
-of the current cloud, which ``keypoint_target="grasp"`` teaches to lie on it. Why: the
-stance in front of a box is the box's grasp point plus an offset nearly the same in every
-demo, so the U-Net plans a near-constant offset, neither composing a world pose from a
-keypoint it sees from the pelvis (the world goal) nor shrinking towards zero as the robot
-nears the box (the subtask frame's stall); where the box is comes from an equivariant point.
+from the grasp point instead of the pelvis, and their yaw in the world: training subtracts
+the demo's grasp point seen from the current pelvis (the window's ``grasp_point``), ``sample``
+adds the first keypoint of the current cloud, which ``keypoint_target="grasp"`` teaches to
+lie on it. Why: the stance in front of a box is the box's grasp point plus an offset nearly
+the same in every demo, so the U-Net plans a near-constant offset, neither composing a world
+pose from a keypoint it sees from the pelvis (the world goal) nor shrinking towards zero as
+the robot nears the box (the subtask frame's stall); where the box is comes from an
+equivariant point. The yaw stays in the world because a yaw relative to the pelvis shrinks
+the same way (measured: with it the robot stood a median 5 degrees off the box's yaw, code
+0d3740f, docs/learning.md).
 
 ``PlannerConfig.wrist_frame="place"`` does the same for the wrists of a task that stands
 (Task 2): from the carry on (the window's ``place_frame`` flags, 1 there), both wrists' x, y
@@ -77,16 +80,7 @@ def goal_to_world(action: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
 
 
 GOAL_XY = [Command.BASE_GOAL.start, Command.BASE_GOAL.start + 1]
-
-
-def _shift_goal(action: torch.Tensor, anchor: torch.Tensor | None, sign: float) -> torch.Tensor:
-    """action (B, H, A) with ``sign * anchor`` (B, 2) added to every step's goal x, y (a copy;
-    ``action`` itself where there is no anchor)."""
-    if anchor is None:
-        return action
-    out = action.clone()
-    out[..., GOAL_XY] = action[..., GOAL_XY] + sign * anchor.to(action.dtype)[:, None]
-    return out
+GOAL_YAW = Command.BASE_GOAL.start + 2
 
 
 def to_planned(
@@ -99,9 +93,12 @@ def to_planned(
     the step's goal stays in the world -> (B, H, A + 1), the others' goal relative to the
     current pelvis and the flag appended. ``anchor`` (B, 2), a point seen from the current
     pelvis (``goal_frame="keypoint"``: the grasp point): the others' goal x, y relative to
-    it instead."""
+    it instead, and their yaw in the world."""
     flag = world.to(action.dtype)[..., None]
-    relative = _shift_goal(goal_to_pelvis(action, state), anchor, -1.0)
+    relative = goal_to_pelvis(action, state)
+    if anchor is not None:
+        relative[..., GOAL_XY] -= anchor.to(action.dtype)[:, None]
+        relative[..., GOAL_YAW] = action[..., GOAL_YAW]
     return torch.cat([torch.where(flag > 0.5, action, relative), flag], dim=-1)
 
 
@@ -112,7 +109,13 @@ def from_planned(
     world goals: a step's goal is read as world where its flag is above one half, else as
     relative to the pelvis, or to ``anchor`` (the first keypoint, for "keypoint")."""
     action, flag = planned[..., :-1], planned[..., -1:]
-    relative = goal_to_world(_shift_goal(action, anchor, 1.0), state)
+    if anchor is None:
+        relative = goal_to_world(action, state)
+    else:
+        shifted = action.clone()
+        shifted[..., GOAL_XY] += anchor.to(action.dtype)[:, None]
+        relative = goal_to_world(shifted, state)
+        relative[..., GOAL_YAW] = action[..., GOAL_YAW]
     return torch.where(flag > 0.5, action, relative)
 
 

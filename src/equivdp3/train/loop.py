@@ -555,7 +555,9 @@ def _train(run: _Run, cfg, resume, progress, stop: _Stop) -> Path:
     threads = _threads(cfg)
     with (
         _torch_settings(cfg.deterministic, threads),
-        parallel.start(cfg.processes, _follow, cfg, resume, threads) as team,
+        parallel.start(
+            cfg.processes, run.model.num_parameters(), _follow, cfg, resume, threads
+        ) as team,
     ):
         team.check_same_model(run.model)
         _epochs(run, opt, team, log, start, progress, stop)

@@ -5,10 +5,17 @@ update) that a second thread hardly speeds up, while a second process running th
 step on the other half of the batch does (docs/learning.md, "Training speed"). Each process
 holds the whole model, builds the whole batch and draws the whole batch's noise from the
 shared loss generator, then runs its rows through the network (``compute_loss(rows=...)``,
-its share of the batch's loss); a gloo all-reduce sums the shares' gradients, and every
-process takes the same AdamW step on the same sum. So the processes stay identical, the
-update is the one-process update up to the order of a float sum, and the loss generator's
-state (the one a checkpoint keeps) is the same in every process.
+its share of the batch's loss); the shares' gradients are summed, and every process takes
+the same AdamW step on the same sum. So the processes stay identical, the update is the
+one-process update up to the order of a float sum, and the loss generator's state (the one
+a checkpoint keeps) is the same in every process.
+
+The sum goes through shared memory: each process writes its gradients into its row of a
+buffer the team shares, waits at a gloo barrier (which also reports a lost process), and
+adds the rows up in the same order as every other process. Gloo's own all-reduce of the
+cpu preset's 5.6M gradients cost 23-29 ms a step over loopback on a 2-core EPYC, most of
+the two-process gain (docs/learning.md, "Training speed"). Two buffers alternate, so a
+process may write the next step's gradients while another still reads this step's.
 
 Process 0 is the caller: it logs, validates, keeps the EMA and writes every file. The
 others (``spawn``-started, ``start``) only follow the same steps; they are stopped when
@@ -46,6 +53,10 @@ class Team:
     rank: int = 0
     world: int = 1
     group: Any = None  # the gloo process group (None when alone)
+    # (2, world, gradients + 1) in shared memory: each process's gradients and loss, in the
+    # buffer of the step's parity (None when alone)
+    shared: torch.Tensor | None = None
+    steps: int = 0  # gradient sums so far (the parity picks the buffer)
 
     def rows(self, batch_size: int) -> slice | None:
         """This process's contiguous share of a batch (None: all of it, alone)."""
@@ -71,18 +82,31 @@ class Team:
     def sum_gradients(self, parameters: Iterable[torch.nn.Parameter], loss: torch.Tensor) -> float:
         """Replace every gradient by its sum over the processes (a parameter without one,
         e.g. in a process whose share of a short last batch is empty, adds zeros); returns
-        the summed loss, the whole batch's. One all-reduce of one flat buffer."""
+        the summed loss, the whole batch's. Through the shared buffers (module doc)."""
         if self.world == 1:
             return float(loss.detach())
         params = list(parameters)
-        grads = [torch.zeros_like(p) if p.grad is None else p.grad for p in params]
-        flat = torch.cat([g.reshape(-1) for g in grads] + [loss.detach().reshape(1).to(grads[0])])
-        self._all_reduce(flat)
+        rows = self.shared[self.steps % 2]
+        self.steps += 1
+        mine = rows[self.rank]
+        if (count := sum(p.numel() for p in params)) != len(mine) - 1:
+            raise ValueError(f"the team sums {len(mine) - 1} gradient entries, not {count}")
         offset = 0
         for p in params:
-            p.grad = flat[offset : offset + p.numel()].view_as(p)
+            part = mine[offset : offset + p.numel()]
+            if p.grad is None:
+                part.zero_()
+            else:
+                part.copy_(p.grad.reshape(-1))
             offset += p.numel()
-        return float(flat[-1])
+        mine[-1] = loss.detach()
+        self._all_reduce(torch.zeros(1))  # the barrier: every row is written
+        total = rows.sum(dim=0)
+        offset = 0
+        for p in params:
+            p.grad = total[offset : offset + p.numel()].view_as(p)
+            offset += p.numel()
+        return float(total[-1])
 
     def check_same_model(self, model: torch.nn.Module) -> None:
         """Every process starts from the same weights, normalisers and gradient set (each
@@ -134,9 +158,10 @@ def _await_followers(store, processes) -> None:
 
 
 @contextlib.contextmanager
-def start(world: int, follower: Callable[..., None], *args: Any) -> Iterator[Team]:
+def start(world: int, gradients: int, follower: Callable[..., None], *args: Any) -> Iterator[Team]:
     """Start ``world - 1`` processes running ``follower(team, *args)`` (a module-level
-    function: they are spawned) and yield process 0's team; stop them on leaving."""
+    function: they are spawned) and yield process 0's team, whose gradient sums take
+    ``gradients`` entries (the model's parameter count); stop them on leaving."""
     if world == 1:
         yield Team()
         return
@@ -144,11 +169,12 @@ def start(world: int, follower: Callable[..., None], *args: Any) -> Iterator[Tea
 
     scratch = Path(tempfile.mkdtemp(prefix="equivdp3-team-"))
     path = str(scratch / "store")
+    shared = torch.zeros(2, world, gradients + 1).share_memory_()
     ctx = mp.get_context("spawn")
     processes = [
         ctx.Process(
             target=_follow,
-            args=(path, rank, world, os.getpid(), follower, args),
+            args=(path, rank, world, shared, os.getpid(), follower, args),
             daemon=True,
         )
         for rank in range(1, world)
@@ -158,7 +184,7 @@ def start(world: int, follower: Callable[..., None], *args: Any) -> Iterator[Tea
         for p in processes:
             p.start()
         _await_followers(store, processes)
-        yield Team(0, world, _group(store, 0, world))
+        yield Team(0, world, _group(store, 0, world), shared)
     finally:
         started = [p for p in processes if p.pid is not None]
         for p in started:
@@ -168,11 +194,11 @@ def start(world: int, follower: Callable[..., None], *args: Any) -> Iterator[Tea
         shutil.rmtree(scratch, ignore_errors=True)
 
 
-def _follow(path: str, rank: int, world: int, parent: int, follower, args) -> None:
+def _follow(path: str, rank: int, world: int, shared, parent: int, follower, args) -> None:
     threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
     store = torch.distributed.FileStore(path, world)
     store.set(f"started/{rank}", "1")
-    follower(Team(rank, world, _group(store, rank, world)), *args)
+    follower(Team(rank, world, _group(store, rank, world), shared), *args)
 
 
 def _exit_with_parent(parent: int) -> None:
