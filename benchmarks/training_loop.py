@@ -7,6 +7,8 @@ winners on one and two threads, and two data-parallel processes of one thread ea
     .venv/bin/python benchmarks/training_loop.py
     .venv/bin/python benchmarks/training_loop.py --dataset STORE --encoders equivdp3 \\
         --steps 60 --repeats 3 --json docs/results/benchmarks/training_loop.json
+    PYTHONPATH=OTHER_CHECKOUT/src .venv/bin/python benchmarks/training_loop.py \\
+        --settings "winners, 2 processes x 1 thread" --encoders equivdp3   # another code's rate
 
 The rate is each run's own ``samples_per_s`` (its epoch's loop time: the processes' start,
 the data loading, validation and the final checkpoint are outside it). Without
@@ -81,7 +83,8 @@ def run(args, store: Path, scratch: Path) -> dict[str, dict[str, float]]:
     rates: dict[tuple[str, str], list[float]] = {}
     for repeat in range(args.repeats):
         for name in args.encoders:
-            for setting, (overrides, kwargs) in SETTINGS.items():
+            for setting in args.settings:
+                overrides, kwargs = SETTINGS[setting]
                 if kwargs and not accepts(name, kwargs):
                     continue  # no max-pool graph to put on every point
                 out = scratch / f"{name}-{setting}-{repeat}".replace(" ", "_")
@@ -116,6 +119,7 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=16, help="the cpu recipe's batch size")
     ap.add_argument("--steps", type=int, default=40, help="steps per timed run")
     ap.add_argument("--repeats", type=int, default=3, help="interleaved repeats per setting")
+    ap.add_argument("--settings", nargs="+", choices=list(SETTINGS), default=list(SETTINGS))
     ap.add_argument("--json", help="write the stamped results here")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="equivdp3-loop-") as tmp:
@@ -143,6 +147,7 @@ def main() -> None:
             "batch": args.batch,
             "steps": args.steps,
             "repeats": args.repeats,
+            "settings": args.settings,
             "dataset": args.dataset or "synthetic scenes",
             "samples_per_s": results,
         }
