@@ -12,10 +12,11 @@ a checkpoint keeps) is the same in every process.
 
 The sum goes through shared memory: each process writes its gradients into its row of a
 buffer the team shares, waits at a gloo barrier (which also reports a lost process), and
-adds the rows up in the same order as every other process. Gloo's own all-reduce of the
-cpu preset's 5.6M gradients cost 23-29 ms a step over loopback on a 2-core EPYC, most of
-the two-process gain (docs/learning.md, "Training speed"). Two buffers alternate, so a
-process may write the next step's gradients while another still reads this step's.
+adds the rows up in the same order as every other process, so all hold the same bits.
+Gloo's own all-reduce of the cpu preset's 5.6M gradients cost 23-29 ms a step over loopback
+on a 2-core EPYC; the shared sum trains 1.11x (EquivDP3) to 1.30x (blind control) faster
+there (docs/learning.md, "Training speed"). Two buffers alternate, so a process may write
+the next step's gradients while another still reads this step's.
 
 Process 0 is the caller: it logs, validates, keeps the EMA and writes every file. The
 others (``spawn``-started, ``start``) only follow the same steps; they are stopped when
