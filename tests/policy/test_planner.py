@@ -505,6 +505,19 @@ def test_the_keypoint_goal_loss_on_a_standing_task_teaches_the_keypoint_the_bin(
     assert last < 0.6 * first and first_slope < 0.25 and slope > 0.35
 
 
+def _sample_flagged_window(planner, monkeypatch, flagged_from: int):
+    """``planner.sample`` of random clouds and states, with its DDIM chain and normaliser
+    replaced so it returns a known planned window (B = 2, H = 8, the flag entry 1 from step
+    ``flagged_from`` on): (sampled, window, points, state)."""
+    c = planner.config
+    points, state = torch.randn(2, 2, 32, 3), torch.randn(2, 2, c.state_dim)
+    window = torch.rand(2, 8, c.planned_dim) * 2 - 1
+    window[..., -1] = (torch.arange(8) >= flagged_from).float()
+    monkeypatch.setattr(planner, "denoise", lambda cond, noise: window.clone())
+    monkeypatch.setattr(planner.action_normalizer, "unnormalize", lambda x: x)
+    return planner.sample(points, state, return_window=True), window, points, state
+
+
 def test_the_place_frame_plans_the_carry_relative_to_the_first_keypoint(monkeypatch):
     """``wrist_frame="place"``: settings that cannot work are refused; the planned window
     has the flag entry; training needs the batch's place flags and goals; and sampling adds
@@ -525,15 +538,10 @@ def test_the_place_frame_plans_the_carry_relative_to_the_first_keypoint(monkeypa
     )
     assert cfg.planned_dim == COMMAND_DIM + 1
     planner = DP3Planner(cfg, seed=0)
-    points, state = torch.randn(2, 2, 32, 3), torch.randn(2, 2, 5)
-    batch = {"point_cloud": points, "state": state, "action": torch.randn(2, 8, COMMAND_DIM)}
+    batch = {"state": torch.randn(2, 2, 5), "action": torch.randn(2, 8, COMMAND_DIM)}
     with pytest.raises(PolicyConfigError, match="place_frame"):
         planner.planner_actions(batch)
-    window = torch.rand(2, 8, COMMAND_DIM + 1) * 2 - 1
-    window[..., -1] = torch.tensor([0.0] * 4 + [1.0] * 4)  # the carry from step 4 on
-    monkeypatch.setattr(planner, "denoise", lambda cond, noise: window.clone())
-    monkeypatch.setattr(planner.action_normalizer, "unnormalize", lambda x: x)
-    sampled = planner.sample(points, state, return_window=True)
+    sampled, window, points, _ = _sample_flagged_window(planner, monkeypatch, 4)  # the carry
     keypoint = planner.encoder.keypoints(points[:, -1])[:, 0, :2]
     assert sampled.shape == (2, 8, COMMAND_DIM)
     torch.testing.assert_close(sampled[:, :4], window[:, :4, :-1])
@@ -562,16 +570,11 @@ def test_the_keypoint_frame_plans_the_walk_relative_to_the_first_keypoint(monkey
     cfg = preset("cpu", encoder="equivdp3_attention", goal_frame="keypoint", **grasp, **small)
     assert cfg.planned_dim == COMMAND_DIM + 1
     planner = DP3Planner(cfg, seed=0)
-    points, state = torch.randn(2, 2, 32, 3), torch.randn(2, 2, STATE_DIM)
-    batch = {"state": state, "action": torch.randn(2, 8, COMMAND_DIM)}
+    batch = {"state": torch.randn(2, 2, STATE_DIM), "action": torch.randn(2, 8, COMMAND_DIM)}
     batch["world_goal"] = torch.zeros(2, 8)
     with pytest.raises(PolicyConfigError, match="grasp_point"):
         planner.planner_actions(batch)
-    window = torch.rand(2, 8, COMMAND_DIM + 1) * 2 - 1
-    window[..., -1] = torch.tensor([0.0] * 5 + [1.0] * 3)  # the carry from step 5 on
-    monkeypatch.setattr(planner, "denoise", lambda cond, noise: window.clone())
-    monkeypatch.setattr(planner.action_normalizer, "unnormalize", lambda x: x)
-    sampled = planner.sample(points, state, return_window=True)
+    sampled, window, points, state = _sample_flagged_window(planner, monkeypatch, 5)
     keypoint = planner.encoder.keypoints(points[:, -1])[:, 0, :2]
     shifted = window[..., :-1].clone()
     shifted[..., GOAL_XY] += keypoint[:, None]

@@ -9,6 +9,7 @@ RUN is a trained run directory (weights are not committed).
 """
 
 import sys
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -22,6 +23,9 @@ from equivdp3.policy import DP3Planner
 from equivdp3.sim.runners import run_episode
 from equivdp3.spec import Command
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "task1-deep-grasp-keypoint-relyaw"))
+from phases import CommandRecorder  # noqa: E402  (the other folder's recorder)
+
 flags = []
 orig = P.from_planned
 
@@ -34,26 +38,13 @@ def spy(planned, state, anchor=None):
 P.from_planned = spy
 
 
-class Rec:
-    def __init__(self, p):
-        self.policy, self.cmds = p, []
-
-    def __getattr__(self, n):
-        return getattr(self.policy, n)
-
-    def predict_action_chunk(self, h):
-        c = np.asarray(self.policy.predict_action_chunk(h), dtype=np.float64)
-        self.cmds.extend(c[: self.policy.n_action_steps])
-        return c
-
-
 run, ep, steps = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
 torch.set_num_threads(1)
 planner = DP3Planner.from_pretrained(f"{run}/policy", precision="auto")
 env = sim.make("loco_manip_deep", condition="id")
 seeds = episode_seeds(0, ep)
 seed_policy(planner, seeds.planner)
-rec = Rec(planner)
+rec = CommandRecorder(planner)
 trace = []
 
 
