@@ -65,8 +65,9 @@ class PlannerConfig:
     # the frame a stance task's pelvis goal (command entries 16-18) is predicted in: "world"
     # (as recorded), "pelvis" (relative to the current pelvis) or "subtask" (as recorded in
     # the task's world_goal_subtasks, relative to the pelvis in the others) or "keypoint"
-    # (as "subtask", the others' x, y relative to the first keypoint, which needs
-    # keypoint_target="grasp" to teach it the grasp point; goal_frame.py)
+    # (as "subtask", the others' x, y relative to the first keypoint and their yaw in the
+    # world; needs keypoint_target="grasp" to teach that keypoint the grasp point;
+    # goal_frame.py)
     goal_frame: str = "world"
     # beyond the paper, off by default (docs/learning.md): the weight of an auxiliary loss
     # that asks the encoder's first keypoint (``keypoints=K``) to lie on the stance goal of

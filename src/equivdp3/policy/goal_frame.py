@@ -28,8 +28,9 @@ the same in every demo, so the U-Net plans a near-constant offset, neither compo
 pose from a keypoint it sees from the pelvis (the world goal) nor shrinking towards zero as
 the robot nears the box (the subtask frame's stall); where the box is comes from an
 equivariant point. The yaw stays in the world because a yaw relative to the pelvis shrinks
-the same way (measured: with it the robot stood a median 5 degrees off the box's yaw, code
-0d3740f, docs/learning.md).
+the same way (measured: with it the robot stood 0.01-0.20 rad off the box's yaw, code
+0d3740f, docs/results/task1-deep-grasp-keypoint-relyaw). Measured, it is not the default:
+the planner lifts more boxes and then holds them over the bin (docs/learning.md).
 
 ``PlannerConfig.wrist_frame="place"`` does the same for the wrists of a task that stands
 (Task 2): from the carry on (the window's ``place_frame`` flags, 1 there), both wrists' x, y
