@@ -4,6 +4,7 @@ steps, a resumed run matches an uninterrupted one, and a failed process stops th
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -105,3 +106,17 @@ def test_a_process_that_dies_before_joining_is_reported_not_waited_for():
         parallel.start(2, 3, _fail, _BrokenInChild()),
     ):
         pass
+
+
+@pytest.mark.skipif(not Path("/dev/shm").is_dir(), reason="torch's shared memory lives elsewhere")
+def test_a_team_too_large_for_the_shared_memory_is_refused_before_it_starts(monkeypatch):
+    """A write past the end of /dev/shm would kill a process with SIGBUS; the size is
+    checked first."""
+    import shutil
+    from collections import namedtuple
+
+    usage = namedtuple("usage", "total used free")
+    monkeypatch.setattr(shutil, "disk_usage", lambda path: usage(10**8, 10**8 - 10**6, 10**6))
+    with pytest.raises(TrainConfigError, match="/dev/shm has 1 MB free"):
+        with parallel.start(2, 10**6, _fail):
+            pass

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from equivdp3.train.exceptions import ReplicaFailed
+from equivdp3.train.exceptions import ReplicaFailed, TrainConfigError
 
 # a follower waits this long for the others at a collective (validation and checkpoints
 # of process 0 happen between two of them)
@@ -168,9 +168,9 @@ def start(world: int, gradients: int, follower: Callable[..., None], *args: Any)
         return
     import torch.multiprocessing as mp
 
+    shared = _shared_buffers(world, gradients)
     scratch = Path(tempfile.mkdtemp(prefix="equivdp3-team-"))
     path = str(scratch / "store")
-    shared = torch.zeros(2, world, gradients + 1).share_memory_()
     ctx = mp.get_context("spawn")
     processes = [
         ctx.Process(
@@ -193,6 +193,21 @@ def start(world: int, gradients: int, follower: Callable[..., None], *args: Any)
         for p in started:
             p.join()
         shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _shared_buffers(world: int, gradients: int) -> torch.Tensor:
+    """The team's two gradient buffers in shared memory (torch's, a file under /dev/shm on
+    Linux), refused where that file system cannot hold them: a write past its end would kill
+    the process with SIGBUS, not raise."""
+    size = 2 * world * (gradients + 1) * 4
+    shm = Path("/dev/shm")
+    if shm.is_dir() and (free := shutil.disk_usage(shm).free) < size:
+        raise TrainConfigError(
+            f"processes={world} sums the gradients through {size / 1e6:.0f} MB of shared "
+            f"memory and /dev/shm has {free / 1e6:.0f} MB free: train with processes=1, or "
+            "give the machine more shared memory (e.g. docker run --shm-size)"
+        )
+    return torch.zeros(2, world, gradients + 1).share_memory_()
 
 
 def _follow(path: str, rank: int, world: int, shared, parent: int, follower, args) -> None:
