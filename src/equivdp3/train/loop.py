@@ -257,8 +257,8 @@ def _load(ds, episodes, policy_cfg) -> tuple[dict[str, np.ndarray], np.ndarray]:
     ``world_goal_subtasks``), or its ``grasp_point`` and ``before_lift`` flag for
     ``keypoint_target="grasp"``, or a standing task's ``place_goal`` (x, y; every step of an
     episode holds the mean of the wrist commands at the last step of its
-    ``PLACE_GOAL_SUBTASK``) and, for
-    ``wrist_frame="place"``, each step's ``place_frame`` flag (1 from that subtask on)."""
+    ``PLACE_GOAL_SUBTASK``) and, for ``wrist_frame="place"``, each step's ``place_frame``
+    flag (1 from that subtask on)."""
     arrays, ends = ds.load(episodes)
     place = _place_subtask(ds.task)
     if policy_cfg.keypoint_target == "grasp":

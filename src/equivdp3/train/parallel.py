@@ -90,23 +90,19 @@ class Team:
         rows = self.shared[self.steps % 2]
         self.steps += 1
         mine = rows[self.rank]
-        if (count := sum(p.numel() for p in params)) != len(mine) - 1:
-            raise ValueError(f"the team sums {len(mine) - 1} gradient entries, not {count}")
-        offset = 0
-        for p in params:
-            part = mine[offset : offset + p.numel()]
+        sizes = [p.numel() for p in params]
+        if sum(sizes) != len(mine) - 1:
+            raise ValueError(f"the team sums {len(mine) - 1} gradient entries, not {sum(sizes)}")
+        for p, part in zip(params, mine[:-1].split(sizes), strict=True):
             if p.grad is None:
                 part.zero_()
             else:
                 part.copy_(p.grad.reshape(-1))
-            offset += p.numel()
         mine[-1] = loss.detach()
         self._all_reduce(torch.zeros(1))  # the barrier: every row is written
         total = rows.sum(dim=0)
-        offset = 0
-        for p in params:
-            p.grad = total[offset : offset + p.numel()].view_as(p)
-            offset += p.numel()
+        for p, part in zip(params, total[:-1].split(sizes), strict=True):
+            p.grad = part.view_as(p)
         return float(total[-1])
 
     def check_same_model(self, model: torch.nn.Module) -> None:
