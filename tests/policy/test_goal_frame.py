@@ -11,9 +11,11 @@ import torch
 
 from equivdp3.policy.goal_frame import (
     from_planned,
+    from_planned_beside,
     goal_to_pelvis,
     goal_to_world,
     to_planned,
+    to_planned_beside,
     wrists_from_place,
     wrists_to_place,
 )
@@ -150,3 +152,33 @@ def test_the_keypoint_frame_plans_the_walk_from_the_grasp_point_and_inverts_exac
     moved[..., goal[:2]] += along[:, None]
     again = to_planned(moved, state, world, anchor + torch.tensor([0.0, 0.3], dtype=torch.float64))
     torch.testing.assert_close(again[:, :10], planned[:, :10], atol=1e-12, rtol=0)
+
+
+def test_the_keypoint_world_frame_keeps_every_goal_and_plans_the_walk_beside_it():
+    """``goal_frame="keypoint_world"``: the recorded action comes first, unchanged; the two
+    entries beside it are the "keypoint" frame's x, y on the unflagged steps and 0 on the
+    flagged ones; the flag is last; the same anchor given back restores the command, and
+    the walk is read from the relative entries, not the world ones."""
+    g = torch.Generator().manual_seed(5)
+    x, y, yaw = (torch.rand(8, generator=g, dtype=torch.float64) * 4 - 2 for _ in range(3))
+    state = _state(x, y, yaw)
+    action = _actions(8, torch.rand(8, 16, 3, generator=g, dtype=torch.float64) * 4 - 2)
+    world = torch.zeros(8, 16, dtype=torch.bool)
+    world[:, 10:] = True
+    anchor = torch.rand(8, 2, generator=g, dtype=torch.float64)
+    planned = to_planned_beside(action, state, world, anchor)
+    assert planned.shape == (8, 16, COMMAND_DIM + 3)
+    assert torch.equal(planned[..., :COMMAND_DIM], action)
+    goal_xy = list(range(COMMAND_DIM)[Command.BASE_GOAL])[:2]
+    keypoint = to_planned(action, state, world, anchor)
+    assert torch.equal(planned[:, :10, COMMAND_DIM : COMMAND_DIM + 2], keypoint[:, :10, goal_xy])
+    assert not planned[:, 10:, COMMAND_DIM : COMMAND_DIM + 2].any()
+    assert torch.equal(planned[..., -1], world.double())
+    torch.testing.assert_close(
+        from_planned_beside(planned, state, anchor), action, atol=1e-12, rtol=0
+    )
+    wrong = planned.clone()
+    wrong[:, :, goal_xy] += 1.0  # the world entries moved: the walk's steps do not follow
+    back = from_planned_beside(wrong, state, anchor)
+    torch.testing.assert_close(back[:, :10], action[:, :10], atol=1e-12, rtol=0)
+    torch.testing.assert_close(back[:, 10:], wrong[:, 10:, :COMMAND_DIM])

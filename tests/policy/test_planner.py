@@ -584,6 +584,31 @@ def test_the_keypoint_frame_plans_the_walk_relative_to_the_first_keypoint(monkey
     torch.testing.assert_close(sampled[:, 5:], window[:, 5:, :-1])
 
 
+def test_the_keypoint_world_frame_samples_the_walk_from_the_first_keypoint(monkeypatch):
+    """``goal_frame="keypoint_world"``: it needs the grasp target too, plans three more
+    entries, and sampling reads an unflagged step's goal x, y as the first keypoint plus its
+    relative entries seen from the pelvis (yaw and the flagged steps from the world entries)."""
+    from equivdp3.policy.goal_frame import GOAL_XY, GOAL_YAW, goal_to_world
+    from equivdp3.spec import COMMAND_DIM, STATE_DIM
+
+    with pytest.raises(PolicyConfigError, match="keypoint_target='grasp'"):
+        preset("cpu", goal_frame="keypoint_world", keypoint_goal_weight=1.0)
+    torch.manual_seed(0)
+    small = dict(TINY, action_dim=COMMAND_DIM, state_dim=STATE_DIM, horizon=8, n_action_steps=4)
+    grasp = dict(keypoint_goal_weight=1.0, keypoint_target="grasp")
+    cfg = preset("cpu", encoder="equivdp3_attention", goal_frame="keypoint_world", **grasp, **small)
+    assert cfg.planned_dim == COMMAND_DIM + 3 and cfg.flags_world_goal
+    planner = DP3Planner(cfg, seed=0)
+    sampled, window, points, state = _sample_flagged_window(planner, monkeypatch, 5)
+    keypoint = planner.encoder.keypoints(points[:, -1])[:, 0, :2]
+    walk = window[..., :COMMAND_DIM].clone()
+    walk[..., GOAL_XY] = window[..., COMMAND_DIM : COMMAND_DIM + 2] + keypoint[:, None]
+    want = goal_to_world(walk, state)
+    want[..., GOAL_YAW] = window[..., GOAL_YAW]
+    torch.testing.assert_close(sampled[:, :5], want[:, :5])
+    torch.testing.assert_close(sampled[:, 5:], window[:, 5:, :COMMAND_DIM])
+
+
 def test_shares_of_disjoint_rows_add_up_to_the_batch_loss_and_its_gradient():
     """``compute_loss(rows=...)`` (data-parallel training): the noise and steps are drawn for
     the whole batch, the masked keypoint term divides by the whole batch's count, so two

@@ -17,7 +17,7 @@ from equivdp3.policy.exceptions import PolicyConfigError
 AUTO_MIN_PARAMS = 20_000_000  # below this a U-Net is bound by per-op overhead, not weights
 
 CLOUD_NORMALISATIONS = ("none", "isotropic")
-GOAL_FRAMES = ("world", "pelvis", "subtask", "keypoint")  # goal_frame.py
+GOAL_FRAMES = ("world", "pelvis", "subtask", "keypoint", "keypoint_world")  # goal_frame.py
 WRIST_FRAMES = ("pelvis", "place")  # goal_frame.py
 KEYPOINT_TARGETS = ("goal", "grasp")  # planner.keypoint_goal_loss
 
@@ -66,8 +66,9 @@ class PlannerConfig:
     # (as recorded), "pelvis" (relative to the current pelvis) or "subtask" (as recorded in
     # the task's world_goal_subtasks, relative to the pelvis in the others) or "keypoint"
     # (as "subtask", the others' x, y relative to the first keypoint and their yaw in the
-    # world; needs keypoint_target="grasp" to teach that keypoint the grasp point;
-    # goal_frame.py)
+    # world; needs keypoint_target="grasp" to teach that keypoint the grasp point) or
+    # "keypoint_world" (every goal as recorded, and beside it the "keypoint" frame's x, y
+    # and the flag; goal_frame.py)
     goal_frame: str = "world"
     # beyond the paper, off by default (docs/learning.md): the weight of an auxiliary loss
     # that asks the encoder's first keypoint (``keypoints=K``) to lie on the stance goal of
@@ -182,9 +183,9 @@ class PlannerConfig:
                 f"wrist_frame='place' (a standing task) and goal_frame={self.goal_frame!r} (a "
                 "stance task) each plan a flag entry; choose one"
             )
-        if self.goal_frame == "keypoint" and self.keypoint_target != "grasp":
+        if self.goal_frame.startswith("keypoint") and self.keypoint_target != "grasp":
             raise PolicyConfigError(
-                "goal_frame='keypoint' plans the walk's goal from the first keypoint; it needs "
+                f"goal_frame={self.goal_frame!r} plans the walk's goal from the first keypoint; it needs "
                 "keypoint_target='grasp' (and keypoint_goal_weight > 0) to teach that keypoint "
                 "the grasp point"
             )
@@ -197,12 +198,15 @@ class PlannerConfig:
     @property
     def flags_world_goal(self) -> bool:
         """Whether each planned step says whether its goal is in the world (goal_frame.py)."""
-        return self.goal_frame in ("subtask", "keypoint")
+        return self.goal_frame in ("subtask", "keypoint", "keypoint_world")
 
     @property
     def planned_dim(self) -> int:
         """Entries per planned step: the command, and for ``goal_frame`` "subtask" or
-        "keypoint" or ``wrist_frame="place"`` the flag saying which frame it is in."""
+        "keypoint" or ``wrist_frame="place"`` the flag saying which frame it is in
+        ("keypoint_world": the walk's relative x, y too)."""
+        if self.goal_frame == "keypoint_world":
+            return self.action_dim + 3
         return self.action_dim + (self.flags_world_goal or self.wrist_frame == "place")
 
     @property

@@ -32,6 +32,15 @@ the same way (measured: with it the robot stood 0.01-0.20 rad off the box's yaw,
 0d3740f, docs/results/task1-deep-grasp-keypoint-relyaw). Measured, it is not the default:
 the planner lifts more boxes and then holds them over the bin (docs/learning.md).
 
+``goal_frame="keypoint_world"`` plans both: every step's goal as recorded (the world frame's
+entries, unchanged), and beside them two entries with the walk's goal x, y relative to the
+grasp point (0 on the flagged steps) and the flag; ``sample`` reads an unflagged step's goal
+x, y from those two plus the first keypoint, its yaw and every flagged step's goal from the
+world entries. Why: with the walk's goal in another frame the planners no longer start the
+lowering at the bin (offline, on the demos' own observations around the place's start, the
+world-frame planners plan it in 38-88 % of draws 24 steps in, the flagged frames in 0-50 %),
+so the world frame's entries are kept as they are and the keypoint's only added.
+
 ``PlannerConfig.wrist_frame="place"`` does the same for the wrists of a task that stands
 (Task 2): from the carry on (the window's ``place_frame`` flags, 1 there), both wrists' x, y
 are planned relative to the place goal, elsewhere as recorded, with the flag appended.
@@ -118,6 +127,34 @@ def from_planned(
         relative = goal_to_world(shifted, state)
         relative[..., GOAL_YAW] = action[..., GOAL_YAW]
     return torch.where(flag > 0.5, action, relative)
+
+
+def to_planned_beside(
+    action: torch.Tensor, state: torch.Tensor, world: torch.Tensor, anchor: torch.Tensor
+) -> torch.Tensor:
+    """``goal_frame="keypoint_world"``: action (B, H, A) with world goals, world (B, H) 1
+    where the step's goal is a world one, anchor (B, 2) seen from the current pelvis ->
+    (B, H, A + 3): the action as recorded, the unflagged steps' goal x, y relative to the
+    anchor (0 on the flagged ones), the flag."""
+    flag = world.to(action.dtype)[..., None]
+    relative = goal_to_pelvis(action, state)[..., GOAL_XY] - anchor.to(action.dtype)[:, None]
+    relative = torch.where(flag > 0.5, torch.zeros_like(relative), relative)
+    return torch.cat([action, relative, flag], dim=-1)
+
+
+def from_planned_beside(
+    planned: torch.Tensor, state: torch.Tensor, anchor: torch.Tensor
+) -> torch.Tensor:
+    """The inverse of ``to_planned_beside`` for a sampled window (B, H, A + 3) -> (B, H, A):
+    an unflagged step's goal x, y is ``anchor`` (the first keypoint) plus its relative
+    entries, seen from the pelvis, its yaw the world entry's; a flagged step is read as
+    planned."""
+    action, relative, flag = planned[..., :-3], planned[..., -3:-1], planned[..., -1:]
+    walk = action.clone()
+    walk[..., GOAL_XY] = relative + anchor.to(action.dtype)[:, None]
+    walk = goal_to_world(walk, state)
+    walk[..., GOAL_YAW] = action[..., GOAL_YAW]
+    return torch.where(flag > 0.5, action, walk)
 
 
 WRIST_XY = [Command.LEFT_WRIST_POS.start, Command.LEFT_WRIST_POS.start + 1]

@@ -37,9 +37,11 @@ from equivdp3.policy.exceptions import CheckpointMismatch, InvalidObservation, P
 from equivdp3.policy.fast import cast_inputs, int8_available, path_copy, time_paths
 from equivdp3.policy.goal_frame import (
     from_planned,
+    from_planned_beside,
     goal_to_pelvis,
     goal_to_world,
     to_planned,
+    to_planned_beside,
     wrists_from_place,
     wrists_to_place,
 )
@@ -294,16 +296,16 @@ class DP3Planner(nn.Module):
         if frame == "pelvis":
             return goal_to_pelvis(batch["action"], batch["state"])
         if self.config.flags_world_goal:
-            needs = ("world_goal", "grasp_point") if frame == "keypoint" else ("world_goal",)
+            keypoint = frame.startswith("keypoint")
+            needs = ("world_goal", "grasp_point") if keypoint else ("world_goal",)
             if any(key not in batch for key in needs):
                 raise PolicyConfigError(
                     f"goal_frame={frame!r} trains on each step's {' and '.join(needs)}; the "
                     "batch lacks them (the training loop adds them from the store)"
                 )
-            anchor = (
-                batch["grasp_point"][:, self.config.action_start] if frame == "keypoint" else None
-            )
-            return to_planned(batch["action"], batch["state"], batch["world_goal"], anchor)
+            anchor = batch["grasp_point"][:, self.config.action_start] if keypoint else None
+            reframe = to_planned_beside if frame == "keypoint_world" else to_planned
+            return reframe(batch["action"], batch["state"], batch["world_goal"], anchor)
         return batch["action"]
 
     def condition(self, points: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
@@ -465,6 +467,8 @@ class DP3Planner(nn.Module):
             x = from_planned(x, state)
         elif c.goal_frame == "keypoint":
             x = from_planned(x, state, self._first_keypoint(points))
+        elif c.goal_frame == "keypoint_world":
+            x = from_planned_beside(x, state, self._first_keypoint(points))
         if c.wrist_frame == "place":
             x = wrists_from_place(x, self._first_keypoint(points).to(x.dtype))
         if c.action_deadband:
