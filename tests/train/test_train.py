@@ -365,17 +365,19 @@ def test_the_grasp_target_trains_on_the_grasp_point_seen_from_each_pelvis(tmp_pa
         assert held == before
 
 
-def test_the_keypoint_frame_plans_the_walk_from_the_grasp_point(tmp_path, monkeypatch):
+@pytest.mark.parametrize("frame", ["keypoint", "keypoint_world"])
+def test_the_keypoint_frames_plan_the_walk_from_the_grasp_point(tmp_path, monkeypatch, frame):
     """``goal_frame="keypoint"``: in the grasp (not a world-goal subtask) a window's current
     step is planned as its stance goal seen from the pelvis less the grasp point seen from
-    there, with its yaw as recorded; in the carry as recorded; the trained policy samples
+    there, with its yaw as recorded; in the carry as recorded. "keypoint_world": the command
+    as recorded, that x, y beside it (0 in the carry), the flag. The trained policy samples
     finite commands."""
     from equivdp3 import geometry as tf
     from equivdp3.policy.goal_frame import GOAL_XY, GOAL_YAW, pelvis_planar
 
     store, want = _grasp_store(tmp_path / "g.zarr")
-    over = {**TINY, "keypoint_goal_weight": 1.0, "keypoint_target": "grasp"}
-    over["goal_frame"] = "keypoint"
+    over = {**TINY, "keypoint_goal_weight": 1.0, "keypoint_target": "grasp", "goal_frame": frame}
+    beside = frame == "keypoint_world"
     got = []
     original = DP3Planner.planner_actions
 
@@ -398,16 +400,21 @@ def test_the_keypoint_frame_plans_the_walk_from_the_grasp_point(tmp_path, monkey
     for action, state, planned in got:
         seen, before = want[tuple(np.round(action.numpy(), 6))]
         assert float(planned[-1]) == (0.0 if before else 1.0)
+        walk = planned[COMMAND_DIM:-1] if beside else planned[GOAL_XY]
+        if beside:
+            torch.testing.assert_close(planned[:COMMAND_DIM], action)
         if before:
             goal = tf.planar_in_frame(
                 action[Command.BASE_GOAL].double().numpy(), pelvis_planar(state.double().numpy())
             )
-            np.testing.assert_allclose(planned[GOAL_XY].numpy(), goal[:2] - seen, atol=1e-5)
+            np.testing.assert_allclose(walk.numpy(), goal[:2] - seen, atol=1e-5)
             assert float(planned[GOAL_YAW]) == float(action[Command.BASE_GOAL][2])
+        elif beside:
+            assert not walk.any()
         else:
             torch.testing.assert_close(planned[:-1], action)
     planner = DP3Planner.from_pretrained(run / "policy")
-    assert planner.config.goal_frame == "keypoint"
+    assert planner.config.goal_frame == frame
     rng = np.random.default_rng(0)
     obs = {"point_cloud": rng.normal(size=(64, 3)), "state": rng.normal(size=STATE_DIM)}
     chunk = planner.predict_action_chunk([obs] * planner.n_obs_steps)
