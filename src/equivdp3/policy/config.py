@@ -185,9 +185,9 @@ class PlannerConfig:
             )
         if self.goal_frame.startswith("keypoint") and self.keypoint_target != "grasp":
             raise PolicyConfigError(
-                f"goal_frame={self.goal_frame!r} plans the walk's goal from the first keypoint; it needs "
-                "keypoint_target='grasp' (and keypoint_goal_weight > 0) to teach that keypoint "
-                "the grasp point"
+                f"goal_frame={self.goal_frame!r} plans the walk's goal from the first keypoint; "
+                "it needs keypoint_target='grasp' (and keypoint_goal_weight > 0) to teach that "
+                "keypoint the grasp point"
             )
         if self.cloud_normalisation not in CLOUD_NORMALISATIONS:
             raise PolicyConfigError(

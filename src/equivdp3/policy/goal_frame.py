@@ -36,10 +36,12 @@ the planner lifts more boxes and then holds them over the bin (docs/learning.md)
 entries, unchanged), and beside them two entries with the walk's goal x, y relative to the
 grasp point (0 on the flagged steps) and the flag; ``sample`` reads an unflagged step's goal
 x, y from those two plus the first keypoint, its yaw and every flagged step's goal from the
-world entries. Why: with the walk's goal in another frame the planners no longer start the
-lowering at the bin (offline, on the demos' own observations around the place's start, the
-world-frame planners plan it in 38-88 % of draws 24 steps in, the flagged frames in 0-50 %),
-so the world frame's entries are kept as they are and the keypoint's only added.
+world entries. Why: with the walk's goal in another frame the planners seldom start the
+lowering at the bin (offline, on the demos' own observations 24 steps into the place, the
+world-frame planners plan it in 75-88 % of draws, the flagged frames in 0-50 %), so the
+world frame's entries are kept as they are and the keypoint's only added. Measured, it is
+not the default: offline it plans the lowering in 62 %, closed loop it lifts 4 boxes of 50
+(docs/results/task1-deep-grasp-keypoint-world).
 
 ``PlannerConfig.wrist_frame="place"`` does the same for the wrists of a task that stands
 (Task 2): from the carry on (the window's ``place_frame`` flags, 1 there), both wrists' x, y
