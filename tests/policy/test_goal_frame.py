@@ -123,19 +123,25 @@ def test_the_place_frame_moves_only_the_flagged_wrists_xy_and_inverts_exactly():
     torch.testing.assert_close(again, planned, atol=1e-12, rtol=0)
 
 
+def _flagged_walk(seed: int):
+    """8 random pelvis poses, their 16-step windows with world goals flagged from step 10 on,
+    and an anchor point each: (state, action, world, anchor, pelvis yaw)."""
+    g = torch.Generator().manual_seed(seed)
+    x, y, yaw = (torch.rand(8, generator=g, dtype=torch.float64) * 4 - 2 for _ in range(3))
+    action = _actions(8, torch.rand(8, 16, 3, generator=g, dtype=torch.float64) * 4 - 2)
+    world = torch.zeros(8, 16, dtype=torch.bool)
+    world[:, 10:] = True
+    anchor = torch.rand(8, 2, generator=g, dtype=torch.float64)
+    return _state(x, y, yaw), action, world, anchor, yaw
+
+
 def test_the_keypoint_frame_plans_the_walk_from_the_grasp_point_and_inverts_exactly():
     """``goal_frame="keypoint"``: the relative steps' goal x, y are planned from an anchor
     seen from the pelvis and their yaw as recorded (the world steps as in the subtask
     frame), the same anchor given back restores the command, and a box moved along the
     shelf with its stance (the grasp point and the goal together) leaves the planned window
     unchanged."""
-    g = torch.Generator().manual_seed(4)
-    x, y, yaw = (torch.rand(8, generator=g, dtype=torch.float64) * 4 - 2 for _ in range(3))
-    state = _state(x, y, yaw)
-    action = _actions(8, torch.rand(8, 16, 3, generator=g, dtype=torch.float64) * 4 - 2)
-    world = torch.zeros(8, 16, dtype=torch.bool)
-    world[:, 10:] = True
-    anchor = torch.rand(8, 2, generator=g, dtype=torch.float64)
+    state, action, world, anchor, yaw = _flagged_walk(4)
     planned = to_planned(action, state, world, anchor)
     subtask = to_planned(action, state, world)
     goal = range(COMMAND_DIM)[Command.BASE_GOAL]
@@ -159,13 +165,7 @@ def test_the_keypoint_world_frame_keeps_every_goal_and_plans_the_walk_beside_it(
     entries beside it are the "keypoint" frame's x, y on the unflagged steps and 0 on the
     flagged ones; the flag is last; the same anchor given back restores the command, and
     the walk is read from the relative entries, not the world ones."""
-    g = torch.Generator().manual_seed(5)
-    x, y, yaw = (torch.rand(8, generator=g, dtype=torch.float64) * 4 - 2 for _ in range(3))
-    state = _state(x, y, yaw)
-    action = _actions(8, torch.rand(8, 16, 3, generator=g, dtype=torch.float64) * 4 - 2)
-    world = torch.zeros(8, 16, dtype=torch.bool)
-    world[:, 10:] = True
-    anchor = torch.rand(8, 2, generator=g, dtype=torch.float64)
+    state, action, world, anchor, _ = _flagged_walk(5)
     planned = to_planned_beside(action, state, world, anchor)
     assert planned.shape == (8, 16, COMMAND_DIM + 3)
     assert torch.equal(planned[..., :COMMAND_DIM], action)
