@@ -2,8 +2,8 @@
 # with the walk's stance goal planned from keypoint 0 (policy.goal_frame = "keypoint": in the
 # approach and the grasp, the goal's x, y relative to the grasp point seen from the pelvis,
 # which sampling reads off keypoint 0; the carry's and the place's in the world), training
-# seeds 42 and 43 (43 added later, on code whose planner and training are this code's), 50
-# seeded ID episodes each.
+# seeds 42, 43 and 44 (43 and 44 added later, on code whose planner and training are this
+# code's), 50 seeded ID episodes each.
 name: task1-deep-grasp-keypoint
 preset: cpu
 tasks:
@@ -12,7 +12,7 @@ tasks:
     generate: {recipe: loco_manip_deep, n: 40, sources: data/sources/loco_manip_deep.zarr, workers: 2}
 encoders: [equivdp3_attention]
 budgets: [10]
-seeds: [42, 43]
+seeds: [42, 43, 44]
 conditions: [id]
 episodes: 50
 eval_seed: 0
