@@ -37,9 +37,9 @@ class TaskSpec:
     locomotion policy, the paper's) or ``"stance"`` (a pelvis goal x, y, yaw in the world,
     walked to by ``robot.stance.StanceTracker`` in the low level; ``Command.BASE_GOAL``).
     ``world_goal_subtasks``: a stance task's subtasks whose pelvis goal is a fixed place in
-    the world (the bin); a planner with ``goal_frame`` "subtask" or "keypoint" predicts the
-    goal as recorded there and relative to the pelvis or a keypoint in the other subtasks
-    (policy/goal_frame.py).
+    the world (the bin); a planner with ``goal_frame`` "subtask", "keypoint" or
+    "keypoint_world" predicts the goal as recorded there and relative to the pelvis or a
+    keypoint in the other subtasks (policy/goal_frame.py).
     """
 
     name: str

@@ -183,7 +183,7 @@ class PlannerConfig:
                 f"wrist_frame='place' (a standing task) and goal_frame={self.goal_frame!r} (a "
                 "stance task) each plan a flag entry; choose one"
             )
-        if self.goal_frame.startswith("keypoint") and self.keypoint_target != "grasp":
+        if self.walk_from_keypoint and self.keypoint_target != "grasp":
             raise PolicyConfigError(
                 f"goal_frame={self.goal_frame!r} plans the walk's goal from the first keypoint; "
                 "it needs keypoint_target='grasp' (and keypoint_goal_weight > 0) to teach that "
@@ -199,6 +199,11 @@ class PlannerConfig:
     def flags_world_goal(self) -> bool:
         """Whether each planned step says whether its goal is in the world (goal_frame.py)."""
         return self.goal_frame in ("subtask", "keypoint", "keypoint_world")
+
+    @property
+    def walk_from_keypoint(self) -> bool:
+        """Whether the walk's goal is planned from the first keypoint (goal_frame.py)."""
+        return self.goal_frame in ("keypoint", "keypoint_world")
 
     @property
     def planned_dim(self) -> int:

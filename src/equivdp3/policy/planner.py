@@ -296,7 +296,7 @@ class DP3Planner(nn.Module):
         if frame == "pelvis":
             return goal_to_pelvis(batch["action"], batch["state"])
         if self.config.flags_world_goal:
-            keypoint = frame.startswith("keypoint")
+            keypoint = self.config.walk_from_keypoint
             needs = ("world_goal", "grasp_point") if keypoint else ("world_goal",)
             if any(key not in batch for key in needs):
                 raise PolicyConfigError(

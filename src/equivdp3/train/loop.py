@@ -252,8 +252,8 @@ def _grasp_points(ds, arrays, episodes, ends) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _load(ds, episodes, policy_cfg) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """The episodes' arrays, with each step's ``world_goal`` flag for ``goal_frame`` "subtask"
-    or "keypoint" and a stance task's ``keypoint_goal_weight`` (1 in the task's
+    """The episodes' arrays, with each step's ``world_goal`` flag for ``goal_frame`` "subtask",
+    "keypoint" or "keypoint_world" and a stance task's ``keypoint_goal_weight`` (1 in the task's
     ``world_goal_subtasks``), or its ``grasp_point`` and ``before_lift`` flag for
     ``keypoint_target="grasp"``, or a standing task's ``place_goal`` (x, y; every step of an
     episode holds the mean of the wrist commands at the last step of its
