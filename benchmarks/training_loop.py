@@ -9,6 +9,8 @@ winners on one and two threads, and two data-parallel processes of one thread ea
         --steps 60 --repeats 3 --json docs/results/benchmarks/training_loop.json
     PYTHONPATH=OTHER_CHECKOUT/src .venv/bin/python benchmarks/training_loop.py \\
         --settings "winners, 2 processes x 1 thread" --encoders equivdp3   # another code's rate
+    .venv/bin/python benchmarks/training_loop.py --dataset STORE --encoders equivdp3_attention \\
+        --policy '{"keypoint_goal_weight": 10, "keypoint_target": "grasp"}'   # a recipe's planner
 
 The rate is each run's own ``samples_per_s`` (its epoch's loop time: the processes' start,
 the data loading, validation and the final checkpoint are outside it). Without
@@ -20,6 +22,7 @@ measured here, never asserted in tests; tests/train checks that every setting tr
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import tempfile
 from pathlib import Path
@@ -77,6 +80,14 @@ def accepts(encoder: str, kwargs: dict) -> bool:
     return True
 
 
+def policy_overrides(policy: dict, encoder_kwargs: dict) -> dict | None:
+    """The ``--policy`` overrides with a setting's encoder kwargs merged into theirs."""
+    merged = dict(policy)
+    if encoder_kwargs:
+        merged["encoder_kwargs"] = {**merged.get("encoder_kwargs", {}), **encoder_kwargs}
+    return merged or None
+
+
 def run(args, store: Path, scratch: Path) -> dict[str, dict[str, float]]:
     """{encoder: {setting: samples/s}}, every (encoder, setting) trained in turn within each
     repeat."""
@@ -98,7 +109,7 @@ def run(args, store: Path, scratch: Path) -> dict[str, dict[str, float]]:
                     epochs=1,
                     checkpoint_every_steps=None,
                     max_val_windows=0,
-                    policy_overrides={"encoder_kwargs": kwargs} if kwargs else None,
+                    policy_overrides=policy_overrides(args.policy, kwargs),
                     **overrides,
                 )
                 train(cfg, progress=False)
@@ -120,6 +131,9 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=40, help="steps per timed run")
     ap.add_argument("--repeats", type=int, default=3, help="interleaved repeats per setting")
     ap.add_argument("--settings", nargs="+", choices=list(SETTINGS), default=list(SETTINGS))
+    ap.add_argument(
+        "--policy", type=json.loads, default={}, help="planner overrides, JSON (as --set policy.*)"
+    )
     ap.add_argument("--json", help="write the stamped results here")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="equivdp3-loop-") as tmp:
@@ -129,7 +143,7 @@ def main() -> None:
     print(
         f"{machine.describe()}; torch {torch.__version__}, {args.preset} preset, batch "
         f"{args.batch}, {args.steps} steps per run, median of {args.repeats}, "
-        f"store {args.dataset or 'synthetic scenes'}"
+        f"store {args.dataset or 'synthetic scenes'}, policy overrides {args.policy or 'none'}"
     )
     print("| Encoder | setting | samples/s | against every point, 1 thread |")
     print("|---|---|---|---|")
@@ -149,6 +163,7 @@ def main() -> None:
             "repeats": args.repeats,
             "settings": args.settings,
             "dataset": args.dataset or "synthetic scenes",
+            "policy": args.policy,
             "samples_per_s": results,
         }
         atomic_write_json(args.json, benchmark_record(record))

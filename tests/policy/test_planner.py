@@ -678,6 +678,43 @@ def test_the_grasp_target_compares_the_keypoint_with_the_grasp_point_before_the_
     torch.testing.assert_close(planner.keypoint_goal_loss(batch), expected, atol=1e-6, rtol=1e-5)
 
 
+def test_the_keypoint_loss_reads_the_keypoints_of_the_conditioning_pass(monkeypatch):
+    """``compute_loss`` with a keypoint loss runs the encoder once per cloud: the loss is
+    the one of a second pass for the keypoints (the code before) and its gradients agree to
+    round-off, with half the encoder passes."""
+    torch.manual_seed(0)
+    small = dict(down_dims=(16, 32, 64), step_embed_dim=16, horizon=8, n_action_steps=4)
+    config = preset(
+        "cpu", encoder="equivdp3_attention", keypoint_goal_weight=10.0, keypoint_target="grasp"
+    )
+    planner = DP3Planner(config.replace(**small), seed=0)
+    batch, _ = _shelf_scenes(np.random.default_rng(0), 4)
+    batch["grasp_point"] = torch.full((4, 8, 2), 0.5)
+    batch["before_lift"] = torch.ones(4, 8)
+    passes = []
+    vn = planner.encoder._vn
+    monkeypatch.setattr(planner.encoder, "_vn", lambda p: passes.append(len(p)) or vn(p))
+
+    def loss_and_grads():
+        planner.zero_grad()
+        loss = planner.compute_loss(batch, torch.Generator().manual_seed(3))
+        loss.backward()
+        return loss.detach(), [p.grad.clone() for p in planner.encoder.parameters()]
+
+    loss, grads = loss_and_grads()
+    assert passes == [8]  # the batch's 4 x 2 clouds, once
+    original = DP3Planner.keypoint_goal_loss
+    monkeypatch.setattr(
+        DP3Planner, "keypoint_goal_loss", lambda self, b, rows, keypoint: original(self, b, rows)
+    )
+    passes.clear()
+    twice, twice_grads = loss_and_grads()
+    assert passes == [8, 4]  # the current clouds again
+    torch.testing.assert_close(loss, twice, rtol=1e-6, atol=0)
+    for one, two in zip(grads, twice_grads, strict=True):
+        torch.testing.assert_close(one, two, rtol=1e-4, atol=1e-7)
+
+
 def test_the_keypoint_goal_loss_reads_the_goal_from_the_pelvis_and_teaches_the_keypoint():
     """The auxiliary loss compares the first keypoint with the current step's stance goal in
     the current pelvis frame, and optimising it alone moves that keypoint onto the goal as

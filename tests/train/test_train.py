@@ -261,9 +261,9 @@ def test_the_keypoint_goal_loss_trains_on_a_standing_tasks_place_goal(tmp_path, 
     seen = []
     original = DP3Planner.keypoint_goal_loss
 
-    def spy(self, batch, rows):
+    def spy(self, batch, rows, keypoint):
         seen.append(batch["place_goal"][:, self.config.n_obs_steps - 1].clone())
-        return original(self, batch, rows)
+        return original(self, batch, rows, keypoint)
 
     monkeypatch.setattr(DP3Planner, "keypoint_goal_loss", spy)
     train(config(store, tmp_path / "run", epochs=1, **kw))
@@ -344,7 +344,7 @@ def test_the_grasp_target_trains_on_the_grasp_point_seen_from_each_pelvis(tmp_pa
     got = []
     original = DP3Planner.keypoint_goal_loss
 
-    def spy(self, batch, rows):
+    def spy(self, batch, rows, keypoint):
         now = self.config.n_obs_steps - 1
         for a, p, f in zip(
             batch["action"][:, now],
@@ -353,7 +353,7 @@ def test_the_grasp_target_trains_on_the_grasp_point_seen_from_each_pelvis(tmp_pa
             strict=True,
         ):
             got.append((tuple(np.round(a.numpy(), 6)), p.numpy(), bool(f > 0.5)))
-        return original(self, batch, rows)
+        return original(self, batch, rows, keypoint)
 
     monkeypatch.setattr(DP3Planner, "keypoint_goal_loss", spy)
     run = train(config(store, tmp_path / "run", epochs=1, **kw))
@@ -480,9 +480,9 @@ def test_the_keypoint_goal_loss_trains_on_stance_goals_with_the_world_flags(tmp_
     seen = []
     original = DP3Planner.keypoint_goal_loss
 
-    def spy(self, batch, rows):
+    def spy(self, batch, rows, keypoint):
         seen.append(batch["world_goal"][:, self.config.n_obs_steps - 1].clone())
-        return original(self, batch, rows)
+        return original(self, batch, rows, keypoint)
 
     monkeypatch.setattr(DP3Planner, "keypoint_goal_loss", spy)
     goals = make_shapes_dataset(  # long enough for windows whose current step is the carry

@@ -101,20 +101,35 @@ class PointCloudEncoder(nn.Module):
     chunk_multiple: int = 1
 
     def forward(self, points: torch.Tensor) -> torch.Tensor:
+        return self._by_chunks(self.encode, points)
+
+    def located(self, points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The latent (B, L) and the encoder's K equivariant points (B, K, 3), in the
+        cloud's frame, from one pass: a planner that reads both (its keypoint loss, a goal
+        frame anchored on a keypoint) need not run the network twice on a cloud."""
+        return self._by_chunks(self.encode_located, points)
+
+    def encode(self, points: torch.Tensor) -> torch.Tensor:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def encode_located(self, points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        raise ValueError(f"{type(self).__name__} has no keypoints")
+
+    def _by_chunks(self, encode: Callable, points: torch.Tensor):
         check_points(points, self)
         param = next(self.parameters(), None)
         if param is not None:
             points = points.to(param.dtype)
         if self.chunk_points is None:
-            return self.encode(points)
+            return encode(points)
         m = self.chunk_multiple
         chunk = max(1, self.chunk_points // points.shape[1] // m) * m
         if points.shape[0] <= chunk:
-            return self.encode(points)
-        return torch.cat([self.encode(p) for p in points.split(chunk)])
-
-    def encode(self, points: torch.Tensor) -> torch.Tensor:  # pragma: no cover - abstract
-        raise NotImplementedError
+            return encode(points)
+        parts = [encode(p) for p in points.split(chunk)]
+        if isinstance(parts[0], tuple):
+            return tuple(torch.cat(column) for column in zip(*parts, strict=True))
+        return torch.cat(parts)
 
     def num_parameters(self) -> int:
         return sum(p.numel() for p in self.parameters())

@@ -202,22 +202,32 @@ class EquivDP3Encoder(PointCloudEncoder):
         self.norm_out = nn.LayerNorm(latent_dim) if layernorm else nn.Identity()
 
     def encode(self, points: torch.Tensor) -> torch.Tensor:
-        inv, mean, pooled = self._vn(points)
-        located = [mean] if self.centroid else []
-        if self.num_keypoints:
-            located.append(self._keypoints(points, mean, pooled).flatten(1))
-        features = self.norm_in(inv.to(points.dtype))
-        if located:
-            features = torch.cat([features, *(x.to(points.dtype) for x in located)], dim=-1)
-        return self.norm_out(self.proj(features))
+        return self._latent_and_keypoints(points)[0]
+
+    def encode_located(self, points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        if not self.num_keypoints:
+            raise ValueError("this encoder has no keypoints (keypoints=0)")
+        latent, keypoints = self._latent_and_keypoints(points)
+        return latent, keypoints.transpose(1, 2).to(points.dtype)
 
     def keypoints(self, points: torch.Tensor) -> torch.Tensor:
         """The K equivariant points the projection reads (``keypoints=K``): (B, K, 3), in the
         cloud's frame."""
-        if not self.num_keypoints:
-            raise ValueError("this encoder has no keypoints (keypoints=0)")
-        _, mean, pooled = self._vn(points)
-        return self._keypoints(points, mean, pooled).transpose(1, 2).to(points.dtype)
+        return self.located(points)[1]
+
+    def _latent_and_keypoints(
+        self, points: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The latent and the keypoints (B, 3, K) in the evaluation dtype (None without)."""
+        inv, mean, pooled = self._vn(points)
+        located = [mean] if self.centroid else []
+        keypoints = self._keypoints(points, mean, pooled) if self.num_keypoints else None
+        if keypoints is not None:
+            located.append(keypoints.flatten(1))
+        features = self.norm_in(inv.to(points.dtype))
+        if located:
+            features = torch.cat([features, *(x.to(points.dtype) for x in located)], dim=-1)
+        return self.norm_out(self.proj(features)), keypoints
 
     def _vn(self, points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """The invariant descriptor (B, 3C), the cloud's mean (B, 3) and the pooled

@@ -206,6 +206,11 @@ class PlannerConfig:
         return self.goal_frame in ("keypoint", "keypoint_world")
 
     @property
+    def reads_keypoint(self) -> bool:
+        """Whether sampling reads the first keypoint (the walk's goal or the wrists' place)."""
+        return self.walk_from_keypoint or self.wrist_frame == "place"
+
+    @property
     def planned_dim(self) -> int:
         """Entries per planned step: the command, and for ``goal_frame`` "subtask" or
         "keypoint" or ``wrist_frame="place"`` the flag saying which frame it is in

@@ -311,6 +311,13 @@ class DP3Planner(nn.Module):
     def condition(self, points: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
         """points (B, T_obs, N, 3), state (B, T_obs, S) -> o_cond (B, T_obs * (L + 64)).
         The encoder sees (B * T_obs, N, 3) with each sample's T_obs clouds consecutive."""
+        return self._condition(points, state, located=False)[0]
+
+    def _condition(
+        self, points: torch.Tensor, state: torch.Tensor, located: bool
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """``condition``, and where ``located``, the current cloud's first keypoint, x and y
+        in metres (B, 2), from the same encoder pass."""
         b, t = state.shape[:2]
         if points.dim() != 4:
             raise encoders.InvalidPointCloud(
@@ -319,9 +326,16 @@ class DP3Planner(nn.Module):
         flat = points.reshape(b * t, *points.shape[2:])
         if self.config.cloud_normalisation == "isotropic" and flat.shape[-1] == 3:
             flat = self.cloud_scale(flat)
-        z = self.encoder(flat)
+        keypoint = None
+        if located:
+            z, keypoints = self.encoder.located(flat)
+            # keypoints move with a scale of the cloud, so the normalisation is undone on them
+            keypoint = keypoints.reshape(b, t, *keypoints.shape[1:])[:, -1, 0, :2]
+            keypoint = keypoint * self.cloud_scale.radius.to(keypoint.dtype)
+        else:
+            z = self.encoder(flat)
         s = self.state_mlp(self.state_normalizer.normalize(state.reshape(b * t, -1)))
-        return torch.cat([z.to(s.dtype), s], dim=-1).reshape(b, -1)
+        return torch.cat([z.to(s.dtype), s], dim=-1).reshape(b, -1), keypoint
 
     def _schedulers(self):
         if self._train_scheduler is None:
@@ -363,17 +377,23 @@ class DP3Planner(nn.Module):
         )
         if x0[rows].shape[0] == 0:
             return x0.new_zeros(())  # an empty share (the draws above keep the generator in step)
-        cond = self.condition(batch["point_cloud"][rows], batch["state"][rows])
+        weight = self.config.keypoint_goal_weight
+        cond, keypoint = self._condition(
+            batch["point_cloud"][rows], batch["state"][rows], located=bool(weight)
+        )
         noisy = scheduler.add_noise(x0[rows], noise[rows], steps[rows])
         pred = self.unet(noisy, steps[rows], cond)
         target = (x0 if self.config.prediction_type == "sample" else noise)[rows]
         loss = F.mse_loss(pred, target, reduction="sum") / x0.numel()
-        if self.config.keypoint_goal_weight:
-            loss = loss + self.config.keypoint_goal_weight * self.keypoint_goal_loss(batch, rows)
+        if weight:
+            loss = loss + weight * self.keypoint_goal_loss(batch, rows, keypoint)
         return loss
 
     def keypoint_goal_loss(
-        self, batch: Mapping[str, torch.Tensor], rows: slice = slice(None)
+        self,
+        batch: Mapping[str, torch.Tensor],
+        rows: slice = slice(None),
+        keypoint: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """Mean squared planar distance (m^2) between the encoder's first keypoint in the
         current cloud and the stance goal (command entries 16-17) of the window's current
@@ -399,8 +419,11 @@ class DP3Planner(nn.Module):
         in the cloud, which a stance goal in front of it is not (docs/results/task1-long-kpgoal,
         docs/results/task1-deep-grasp).
 
-        ``rows``: the share of those rows' keypoints, as in ``compute_loss``."""
-        keypoint = self.encoder.keypoints(batch["point_cloud"][rows, -1])[:, 0, :2]
+        ``rows``: the share of those rows' keypoints, as in ``compute_loss``. ``keypoint``:
+        those rows' first keypoints (B, 2) where the caller has them from its own encoder
+        pass (``compute_loss``); else they are computed here."""
+        if keypoint is None:
+            keypoint = self.encoder.keypoints(batch["point_cloud"][rows, -1])[:, 0, :2]
         now = self.config.n_obs_steps - 1
         if self.config.keypoint_target == "grasp":
             if "grasp_point" not in batch or "before_lift" not in batch:
@@ -455,7 +478,7 @@ class DP3Planner(nn.Module):
         c = self.config
         was_training = self.training
         self.eval()
-        cond = self.condition(points, state)
+        cond, keypoint = self._condition(points, state, located=c.reads_keypoint)
         gen = generator if generator is not None else self._generator
         noise = torch.randn(
             (cond.shape[0], c.horizon, c.planned_dim), generator=gen, dtype=torch.float32
@@ -466,21 +489,17 @@ class DP3Planner(nn.Module):
         elif c.goal_frame == "subtask":
             x = from_planned(x, state)
         elif c.goal_frame == "keypoint":
-            x = from_planned(x, state, self._first_keypoint(points))
+            x = from_planned(x, state, keypoint)
         elif c.goal_frame == "keypoint_world":
-            x = from_planned_beside(x, state, self._first_keypoint(points))
+            x = from_planned_beside(x, state, keypoint)
         if c.wrist_frame == "place":
-            x = wrists_from_place(x, self._first_keypoint(points).to(x.dtype))
+            x = wrists_from_place(x, keypoint.to(x.dtype))
         if c.action_deadband:
             x = apply_deadband(x, torch.tensor(c.action_deadband, dtype=x.dtype, device=x.device))
         self.train(was_training)
         if return_window:
             return x
         return x[:, c.action_start : c.action_start + c.n_action_steps]
-
-    def _first_keypoint(self, points: torch.Tensor) -> torch.Tensor:
-        """points (B, T_obs, N, 3) -> the current cloud's first keypoint, x and y (B, 2)."""
-        return self.encoder.keypoints(points[:, -1].to(self.device))[:, 0, :2]
 
     @torch.inference_mode()
     def denoise(self, cond: torch.Tensor, noise: torch.Tensor) -> torch.Tensor:
