@@ -233,6 +233,24 @@ def test_equivdp3_centroid_sees_where_the_scene_lies_and_nothing_else_new(clouds
     assert gap.min() > 1e-2, gap
 
 
+@pytest.mark.parametrize("mode", ["train", "eval"])
+def test_located_gives_the_latent_and_keypoints_of_separate_calls_across_chunks(mode):
+    """``located``: one pass gives ``forward``'s latent and ``keypoints``' points, also when
+    the batch is split into the encoder's chunks of clouds (here 3 chunks of 2)."""
+    enc = seeded_encoder("equivdp3_attention", 0).train(mode == "train")
+    enc.chunk_points = 2 * 96
+    x = structured_clouds(5, 96, torch.Generator().manual_seed(4)).float()
+    with torch.no_grad():
+        latent, keypoints = enc.located(x)
+        torch.testing.assert_close(latent, enc(x), rtol=0, atol=0)
+        torch.testing.assert_close(keypoints, enc.keypoints(x), rtol=0, atol=0)
+        one = [enc.located(c[None]) for c in x]
+    torch.testing.assert_close(latent, torch.cat([z for z, _ in one]), rtol=1e-4, atol=1e-5)
+    torch.testing.assert_close(keypoints, torch.cat([k for _, k in one]), rtol=1e-4, atol=1e-5)
+    with pytest.raises(ValueError, match="no keypoints"):
+        seeded_encoder("pointnet", 0).located(x)
+
+
 @pytest.mark.parametrize(
     "name, learned",
     [("equivdp3_keypoints", "to_keypoints"), ("equivdp3_attention", "point_scores")],
