@@ -9,7 +9,7 @@ import pytest
 
 from equivdp3.sweep.grid import load_grid
 from equivdp3.sweep.launchers import make_launcher
-from equivdp3.sweep.launchers.local import threads_per_chain
+from equivdp3.sweep.launchers.local import LocalLauncher, threads_per_chain
 from equivdp3.sweep.plan import plan
 from equivdp3.sweep.run import run_sweep, state_dir_of
 from equivdp3.sweep.status import sweep_status
@@ -47,8 +47,10 @@ def test_local_threads_split_the_allowed_cores_and_honour_omp_num_threads(monkey
     monkeypatch.setattr("os.sched_getaffinity", lambda pid: {0, 1, 2, 3}, raising=False)
     monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
     assert [threads_per_chain(j) for j in (1, 2, 3, 8)] == [4, 2, 1, 1]
+    assert "2 chain(s) at once, 2 torch thread(s) each" in LocalLauncher(2).describe()
     monkeypatch.setenv("OMP_NUM_THREADS", "1")
     assert threads_per_chain(1) == 1
+    assert "1 torch thread(s) each" in LocalLauncher(1).describe()
     monkeypatch.setenv("OMP_NUM_THREADS", "8")
     assert threads_per_chain(2) == 2
     monkeypatch.setenv("OMP_NUM_THREADS", "auto")  # not a count: ignored

@@ -85,6 +85,7 @@ def sweep_main(
             echo(lau.sbatch_preview(max(todo, 1)))
         echo(result.status.format())
         return 0
+    echo(f"grid {g.name!r} on {lau.describe()}")
     result = run_sweep(g, lau, out_p, root)
     for o in result.outcomes:
         if o.get("slurm_job"):

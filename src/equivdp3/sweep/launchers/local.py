@@ -37,7 +37,8 @@ def threads_per_chain(jobs: int) -> int:
     affinity, as ``taskset`` or a batch allocation sets it) split between them, capped by an
     ``OMP_NUM_THREADS`` the caller set. Why the cap: two sweeps started side by side each
     assume the whole machine, and two threads per chain on cores already taken by the other
-    sweep's chains oversubscribe them (measured: a training step several times slower)."""
+    sweep's chains oversubscribe them (measured 2026-12-24 on 2 cores, two sweeps of one
+    chain each: a PointNet training at 0.15 steps/s against 4.5 with OMP_NUM_THREADS=1)."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     threads = max(1, (cores or 1) // jobs)
     cap = os.environ.get("OMP_NUM_THREADS", "")
@@ -53,7 +54,10 @@ class LocalLauncher(Launcher):
         self.jobs = jobs
 
     def describe(self) -> str:
-        return f"local process pool, {self.jobs} chain(s) at once"
+        return (
+            f"local process pool, {self.jobs} chain(s) at once, "
+            f"{threads_per_chain(self.jobs)} torch thread(s) each (OMP_NUM_THREADS caps it)"
+        )
 
     def run(
         self, chains: list[Chain], state_dir: str, wait: bool | None = None
