@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from equivdp3.data import NotEnoughEpisodes, make_split
+from equivdp3.data import NotEnoughEpisodes, episode_values, make_split
 from equivdp3.train.windows import WindowDataset, window_indices
 
 
@@ -52,3 +52,34 @@ def test_split_and_budgets():
     assert make_split(200, None).budget == s5.train
     with pytest.raises(NotEnoughEpisodes, match="n_demo=19"):
         make_split(20, 19)
+
+
+def test_a_stratified_budget_takes_one_episode_from_each_equal_count_group():
+    values = np.random.default_rng(0).uniform(0.5, 1.0, size=200)  # e.g. the box's start x
+    s = make_split(200, 10, seed=42, strata=values, strata_name="scene.box_start.0")
+    plain = make_split(200, 10, seed=42)
+    assert s.train == plain.train and s.val == plain.val  # only the budget is drawn otherwise
+    assert s.strata == "scene.box_start.0" and plain.strata is None
+    ordered = np.asarray(s.train)[np.argsort(values[s.train])]
+    groups = np.array_split(ordered, 10)
+    assert [len(set(g.tolist()) & set(s.budget)) for g in groups] == [1] * 10
+    assert make_split(200, 10, seed=42, strata=values).budget == s.budget  # deterministic
+    assert make_split(200, 10, seed=1, strata=values).budget != s.budget
+    assert make_split(200, None, strata=values).budget == s.train
+    with pytest.raises(ValueError, match="one finite value per episode"):
+        make_split(200, 10, strata=values[:-1])
+    values[7] = np.nan
+    with pytest.raises(ValueError, match="one finite value per episode"):
+        make_split(200, 10, strata=values)
+
+
+def test_episode_values_read_a_dotted_path_and_say_what_is_missing():
+    meta = [{"scene": {"box_start": [0.6, 0.1]}}, {"scene": {"box_start": [0.9, -0.2]}}]
+    assert episode_values(meta, "scene.box_start.0") == [0.6, 0.9]
+    assert episode_values(meta, "scene.box_start.1") == [0.1, -0.2]
+    with pytest.raises(KeyError, match="episode 0's metadata has no 'scene.box.0'.*'box'"):
+        episode_values(meta, "scene.box.0")
+    with pytest.raises(KeyError, match="stuck at '2'"):
+        episode_values(meta, "scene.box_start.2")
+    with pytest.raises(KeyError, match="not a number"):
+        episode_values(meta, "scene.box_start")

@@ -96,6 +96,33 @@ def test_run_directory_contract(dataset, tmp_path):
     assert len(read_jsonl(run / "train_log.jsonl")) == 1
 
 
+def test_a_stratified_budget_is_recorded_and_a_bad_path_fails_first(dataset, tmp_path):
+    run = train(config(dataset, tmp_path / "run", epochs=1, budget_strata="seed"), progress=False)
+    split = json.loads((run / "split.json").read_text())
+    assert split["strata"] == "seed"
+    # the shapes store's episode seeds are the episode indices: six groups of the train split
+    groups = np.array_split(np.asarray(sorted(split["train"])), 6)
+    assert [len(set(g.tolist()) & set(split["budget"])) for g in groups] == [1] * 6
+    with pytest.raises(TrainConfigError, match="budget_strata.*'subtasks.0.name'.*not a number"):
+        train(config(dataset, tmp_path / "bad", budget_strata="subtasks.0.name"), progress=False)
+    assert not (tmp_path / "bad").exists()
+
+
+def test_a_run_from_before_a_field_existed_resumes_at_its_default(dataset, tmp_path):
+    def drop_budget_strata(run):
+        cfg = json.loads((run / "config.json").read_text())
+        del cfg["train"]["budget_strata"]
+        (run / "config.json").write_text(json.dumps(cfg))
+
+    run = tmp_path / "run"
+    train(config(dataset, run), progress=False, stop_after_epochs=1)
+    drop_budget_strata(run)
+    train(config(dataset, run), progress=False, resume=True)
+    drop_budget_strata(run)
+    with pytest.raises(ResumeMismatch, match="budget_strata: run has '<absent>', given 'seed'"):
+        train(config(dataset, run, budget_strata="seed"), progress=False, resume=True)
+
+
 def test_bad_datasets_fail_before_training(dataset, tmp_path):
     with pytest.raises(NotEnoughEpisodes, match="n_demo=12"):
         train(config(dataset, tmp_path / "a", n_demo=12), progress=False)

@@ -2,7 +2,7 @@
 recording and generation import this; training windows live in ``train.windows``)."""
 
 from equivdp3.data.exceptions import DatasetError, NotEnoughEpisodes
-from equivdp3.data.splits import Split, make_split, train_val_split
+from equivdp3.data.splits import Split, episode_values, make_split, train_val_split
 from equivdp3.data.store import DatasetWriter, ReplayDataset, validate
 
 __all__ = [
@@ -12,6 +12,7 @@ __all__ = [
     "ReplayDataset",
     "validate",
     "Split",
+    "episode_values",
     "make_split",
     "train_val_split",
 ]

@@ -5,10 +5,16 @@ episodes is a fresh random subset of the training split, drawn from a generator 
 (seed, n_demo): budgets are drawn separately (not nested: the 5-demo subset is not the
 first five of the 10-demo one), and the subset depends on nothing but the split, the seed
 and n_demo, so every encoder trains on the identical episodes.
+
+A random subset of a few demos can leave part of a task's range uncovered, and a planner
+then fails there whatever its encoder (docs/learning.md, "Budget subsets"). ``strata`` (one value per episode, e.g. the box's start x) draws the budget
+stratified instead: the training episodes ordered by that value are cut into n_demo groups
+of near-equal size, and one episode is drawn from each, with the same seeding.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -25,6 +31,7 @@ class Split:
     train: list[int]
     val: list[int]
     budget: list[int]
+    strata: str | None = None  # what the budget was stratified by (None: a random subset)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -43,9 +50,16 @@ def train_val_split(n_episodes: int, val_fraction: float = 0.1, seed: int = 42):
 
 
 def make_split(
-    n_episodes: int, n_demo: int | None, val_fraction: float = 0.1, seed: int = 42
+    n_episodes: int,
+    n_demo: int | None,
+    val_fraction: float = 0.1,
+    seed: int = 42,
+    strata: Sequence[float] | None = None,
+    strata_name: str | None = None,
 ) -> Split:
-    """The split and the budget subset (n_demo None: the whole training split)."""
+    """The split and the budget subset (n_demo None: the whole training split); ``strata``,
+    one value per episode, draws the subset stratified by it (``strata_name`` says what it
+    is, for split.json)."""
     train, val = train_val_split(n_episodes, val_fraction, seed)
     if n_demo is None:
         n_demo = len(train)
@@ -59,5 +73,35 @@ def make_split(
             array="meta/episode_ends",
         )
     rng = np.random.default_rng([seed, n_demo])
-    budget = sorted(rng.choice(np.asarray(train), size=n_demo, replace=False).tolist())
-    return Split(n_episodes, val_fraction, seed, n_demo, train, val, budget)
+    if strata is None:
+        budget = rng.choice(np.asarray(train), size=n_demo, replace=False).tolist()
+    else:
+        values = np.asarray(strata, dtype=float)
+        if values.shape != (n_episodes,) or not np.isfinite(values).all():
+            raise ValueError(
+                f"strata must hold one finite value per episode ({n_episodes}), got "
+                f"shape {values.shape}"
+            )
+        ordered = np.asarray(train)[np.argsort(values[train], kind="stable")]
+        budget = [int(g[rng.integers(len(g))]) for g in np.array_split(ordered, n_demo)]
+    return Split(n_episodes, val_fraction, seed, n_demo, train, val, sorted(budget), strata_name)
+
+
+def episode_values(episode_meta: Sequence[dict], path: str) -> list[float]:
+    """Each episode's number at a dotted path into its metadata (``scene.box_start.0``: the
+    box's start x), for ``make_split``'s strata."""
+    values = []
+    for index, meta in enumerate(episode_meta):
+        value = meta
+        for part in path.split("."):
+            try:
+                value = value[int(part)] if isinstance(value, list) else value[part]
+            except (KeyError, IndexError, ValueError, TypeError):
+                raise KeyError(
+                    f"episode {index}'s metadata has no {path!r} (stuck at {part!r}); "
+                    f"its top-level keys: {sorted(meta)}"
+                ) from None
+        if not isinstance(value, int | float) or isinstance(value, bool):
+            raise KeyError(f"episode {index}'s {path!r} is {value!r}, not a number")
+        values.append(float(value))
+    return values

@@ -30,6 +30,10 @@ class TrainConfig:
     epochs: int = 100
     seed: int = 42
     split_seed: int = 42
+    # draw the budget subset stratified by this number of each episode's metadata (a dotted
+    # path, e.g. "scene.box_start.0": the box's start x), one demo per equal-count group of
+    # the training episodes ordered by it (None: a random subset, the paper's draw)
+    budget_strata: str | None = None
     val_fraction: float = 0.1
     batch_size: int = 64
     lr: float = 1e-4
@@ -92,6 +96,7 @@ class TrainConfig:
             "processes": self.processes >= 1,
             "snapshot_steps": all(k >= 1 for k in self.snapshot_steps),
             "precision": self.precision in TRAIN_PRECISIONS,
+            "budget_strata": self.budget_strata is None or bool(self.budget_strata),
         }
         for name, ok in checks.items():
             if not ok:

@@ -18,7 +18,7 @@ import json
 import math
 import shutil
 import time
-from dataclasses import dataclass, field
+from dataclasses import MISSING, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +26,7 @@ import numpy as np
 import torch
 
 from equivdp3 import geometry as tf
-from equivdp3.data import DatasetError, make_split, validate
+from equivdp3.data import DatasetError, episode_values, make_split, validate
 from equivdp3.io import (
     append_jsonl,
     atomic_write_json,
@@ -67,6 +67,11 @@ RESUME_IGNORES = (
     "checkpoint_every",
     "checkpoint_every_steps",
 )
+
+
+# fields that have a plain default; a run's config.json from before a field existed
+# resumes when the field is given at that default
+_TRAIN_DEFAULTS = {f.name: f.default for f in fields(TrainConfig) if f.default is not MISSING}
 
 
 def resolve_device(name: str) -> torch.device:
@@ -150,6 +155,9 @@ def _config_diff(old: dict, new: dict, prefix: str = "") -> list[str]:
     for key in sorted(set(old) | set(new)):
         if not prefix and key in RESUME_IGNORES:
             continue
+        if not prefix and key not in old and key in _TRAIN_DEFAULTS:
+            if new[key] == _TRAIN_DEFAULTS[key]:
+                continue  # added since the run started, at its default: trains the same
         a, b = old.get(key, "<absent>"), new.get(key, "<absent>")
         if isinstance(a, dict) and isinstance(b, dict):
             diffs += _config_diff(a, b, f"{prefix}{key}.")
@@ -316,7 +324,15 @@ def _build(cfg: TrainConfig, validation: bool = True) -> tuple[_Run, dict, Any]:
             "one process (processes=1)"
         )
     ds = validate(cfg.dataset, check_values=False)
-    split = make_split(ds.n_episodes, cfg.n_demo, cfg.val_fraction, cfg.split_seed)
+    strata = None
+    if cfg.budget_strata is not None:
+        try:
+            strata = episode_values(ds.episode_meta, cfg.budget_strata)
+        except KeyError as e:
+            raise TrainConfigError(f"budget_strata: {cfg.dataset}: {e.args[0]}") from None
+    split = make_split(
+        ds.n_episodes, cfg.n_demo, cfg.val_fraction, cfg.split_seed, strata, cfg.budget_strata
+    )
     policy_cfg = cfg.policy.replace(
         state_dim=ds.state_dim, action_dim=ds.action_dim, num_points=ds.num_points
     )
