@@ -636,7 +636,9 @@ def test_shares_of_disjoint_rows_add_up_to_the_batch_loss_and_its_gradient():
     second, second_grads = loss_and_grads(slice(4, 6))
     torch.testing.assert_close(first + second, whole, rtol=1e-5, atol=0)
     for a, b, w in zip(first_grads, second_grads, whole_grads, strict=True):
-        torch.testing.assert_close(a + b, w, rtol=1e-4, atol=1e-6)
+        # float32 round-off of two partial sums against one, on the scale of the tensor's
+        # largest entry (an entry near cancellation has a large relative error on any CPU)
+        torch.testing.assert_close(a + b, w, rtol=1e-4, atol=1e-5 * float(w.abs().max()) + 1e-9)
     gen = torch.Generator().manual_seed(3)
     empty = planner.compute_loss(batch, gen, rows=slice(6, 6))
     assert float(empty) == 0.0 and not empty.requires_grad
