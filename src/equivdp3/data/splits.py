@@ -7,9 +7,10 @@ first five of the 10-demo one), and the subset depends on nothing but the split,
 and n_demo, so every encoder trains on the identical episodes.
 
 A random subset of a few demos can leave part of a task's range uncovered, and a planner
-then fails there whatever its encoder (docs/learning.md, "Budget subsets"). ``strata`` (one value per episode, e.g. the box's start x) draws the budget
-stratified instead: the training episodes ordered by that value are cut into n_demo groups
-of near-equal size, and one episode is drawn from each, with the same seeding.
+then fails there whatever its encoder (docs/learning.md, "Budget subsets"). ``strata`` (one
+value per episode, e.g. the box's start x) draws the budget stratified instead: the
+training episodes ordered by that value are cut into n_demo groups of near-equal size, and
+one episode is drawn from each, with the same seeding.
 """
 
 from __future__ import annotations
