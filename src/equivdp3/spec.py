@@ -203,6 +203,10 @@ PLACE_GOAL_SUBTASK = {"pick_place": "carry"}
 # a fixed place in the world, is the grasp point that ``PlannerConfig.keypoint_target =
 # "grasp"`` asks the first keypoint to lie on until that step
 GRASP_SUBTASK = {"loco_manip": "grasp"}
+# beyond the paper, read by training only: per stance task family, the subtask whose windows
+# ``TrainConfig.scene_shift`` may move the scene in (the walk to the box: its pelvis goal is a
+# place relative to the box, its wrists a fixed pose in the pelvis frame)
+SHIFT_SUBTASK = {"loco_manip": "walk_to_box"}
 # the planner's inference paths (DP3Planner.set_inference), named by the eval config too
 PRECISIONS = ("fp32", "bf16", "int8", "auto")
 # beyond the paper: ``equivdp3_chiral``, EquivDP3 that tells a scene from its mirror image;

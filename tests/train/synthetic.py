@@ -32,6 +32,19 @@ def tiny_config(dataset, out, **overrides):
     return make_config(dataset, out, **{**fields, **overrides})
 
 
+def walking_states(rng, length):
+    """28-d states whose pelvis walks a random planar path (base position and yaw)."""
+    from equivdp3.spec import STATE_DIM, State
+
+    state = rng.normal(size=(length, STATE_DIM))
+    yaw = np.cumsum(rng.uniform(-0.2, 0.2, length))
+    state[:, State.BASE_POS] = np.cumsum(rng.uniform(-0.1, 0.2, (length, 3)), axis=0)
+    state[:, State.BASE_QUAT] = 0.0
+    state[:, State.BASE_QUAT.start] = np.cos(yaw / 2)
+    state[:, State.BASE_QUAT.start + 3] = np.sin(yaw / 2)
+    return state
+
+
 def policy_weights(run) -> dict:
     from safetensors.torch import load_file
 

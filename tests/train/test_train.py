@@ -9,7 +9,7 @@ import pytest
 import torch
 import zarr
 from safetensors.torch import load_file
-from synthetic import TINY_PLANNER, make_shapes_dataset
+from synthetic import TINY_PLANNER, make_shapes_dataset, walking_states
 from synthetic import policy_weights as weights
 from synthetic import tiny_config as config
 
@@ -305,19 +305,6 @@ def test_the_keypoint_goal_loss_trains_on_a_standing_tasks_place_goal(tmp_path, 
     assert not (tmp_path / "b").exists()
 
 
-def _walking_states(rng, length):
-    """28-d states whose pelvis walks a random planar path (base position and yaw)."""
-    from equivdp3.spec import State
-
-    state = rng.normal(size=(length, STATE_DIM))
-    yaw = np.cumsum(rng.uniform(-0.2, 0.2, length))
-    state[:, State.BASE_POS] = np.cumsum(rng.uniform(-0.1, 0.2, (length, 3)), axis=0)
-    state[:, State.BASE_QUAT] = 0.0
-    state[:, State.BASE_QUAT.start] = np.cos(yaw / 2)
-    state[:, State.BASE_QUAT.start + 3] = np.sin(yaw / 2)
-    return state
-
-
 def _grasp_store(path):
     """A Task 1 deep store of walking episodes whose first half is the grasp, and per step
     (keyed by its action) the grasp point seen from its pelvis and whether it is before the
@@ -333,7 +320,7 @@ def _grasp_store(path):
         state_dim=STATE_DIM,
         task="loco_manip_deep",
         subtasks=("grasp", "carry"),
-        states=_walking_states,
+        states=walking_states,
     )
     root = zarr.open_group(str(store), mode="r")
     actions, states = root["data/action"][:], root["data/state"][:]
@@ -362,7 +349,7 @@ def test_the_grasp_target_trains_on_the_grasp_point_seen_from_each_pelvis(tmp_pa
     with pytest.raises(TrainConfigError, match="grasp"):
         train(config(standing, tmp_path / "a", **kw))
     no_grasp = make_shapes_dataset(
-        tmp_path / "n.zarr", task="loco_manip_deep", states=_walking_states, **shapes
+        tmp_path / "n.zarr", task="loco_manip_deep", states=walking_states, **shapes
     )
     with pytest.raises(DatasetError, match="no 'grasp' step"):
         train(config(no_grasp, tmp_path / "b", **kw))

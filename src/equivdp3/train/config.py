@@ -34,6 +34,10 @@ class TrainConfig:
     # path, e.g. "scene.box_start.0": the box's start x), one demo per equal-count group of
     # the training episodes ordered by it (None: a random subset, the paper's draw)
     budget_strata: str | None = None
+    # beyond the paper: move the scene in each training window of the walk to the box
+    # (spec.SHIFT_SUBTASK) by a planar offset drawn uniformly within +- this many metres per
+    # axis, its stance goal with it (train/augment.py; 0: off, the paper's training)
+    scene_shift: float = 0.0
     val_fraction: float = 0.1
     batch_size: int = 64
     lr: float = 1e-4
@@ -97,6 +101,7 @@ class TrainConfig:
             "snapshot_steps": all(k >= 1 for k in self.snapshot_steps),
             "precision": self.precision in TRAIN_PRECISIONS,
             "budget_strata": self.budget_strata is None or bool(self.budget_strata),
+            "scene_shift": 0 <= self.scene_shift < 1,
         }
         for name, ok in checks.items():
             if not ok:

@@ -38,9 +38,18 @@ from equivdp3.layout import SNAPSHOTS, snapshot_dir
 from equivdp3.machine import has_bf16_units
 from equivdp3.policy import DP3Planner
 from equivdp3.policy.goal_frame import pelvis_planar
-from equivdp3.spec import COMMAND_DIM, GRASP_SUBTASK, PLACE_GOAL_SUBTASK, TASK_SPECS, Command
+from equivdp3.spec import (
+    CLOUDLESS_ENCODERS,
+    COMMAND_DIM,
+    GRASP_SUBTASK,
+    PLACE_GOAL_SUBTASK,
+    SHIFT_SUBTASK,
+    TASK_SPECS,
+    Command,
+)
 from equivdp3.stamp import stamp
 from equivdp3.train import parallel
+from equivdp3.train.augment import SceneShift
 from equivdp3.train.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from equivdp3.train.config import TrainConfig
 from equivdp3.train.exceptions import ResumeMismatch, RunExists, RunLocked, TrainConfigError
@@ -196,6 +205,7 @@ class _Run:
     val_data: WindowDataset | None
     val_ids: np.ndarray
     precision: str  # the resolved TrainConfig.precision
+    shift: SceneShift | None = None  # TrainConfig.scene_shift
 
 
 @dataclass
@@ -259,15 +269,23 @@ def _grasp_points(ds, arrays, episodes, ends) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(points), np.concatenate(held)
 
 
-def _load(ds, episodes, policy_cfg) -> tuple[dict[str, np.ndarray], np.ndarray]:
+def _load(
+    ds, episodes, policy_cfg, shift: bool = False
+) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """The episodes' arrays, with each step's ``world_goal`` flag for ``goal_frame`` "subtask",
     "keypoint" or "keypoint_world" and a stance task's ``keypoint_goal_weight`` (1 in the task's
     ``world_goal_subtasks``), or its ``grasp_point`` and ``before_lift`` flag for
     ``keypoint_target="grasp"``, or a standing task's ``place_goal`` (x, y; every step of an
     episode holds the mean of the wrist commands at the last step of its
     ``PLACE_GOAL_SUBTASK``) and, for ``wrist_frame="place"``, each step's ``place_frame``
-    flag (1 from that subtask on)."""
+    flag (1 from that subtask on); with ``shift``, each step's ``shiftable`` flag (1 in the
+    task's ``SHIFT_SUBTASK``, where ``TrainConfig.scene_shift`` may move the scene)."""
     arrays, ends = ds.load(episodes)
+    if shift:
+        walk = SHIFT_SUBTASK[TASK_SPECS[ds.task].family]
+        arrays["shiftable"] = np.concatenate(
+            [ds.step_subtasks(i) == walk for i in episodes]
+        ).astype(np.float32)
     place = _place_subtask(ds.task)
     if policy_cfg.keypoint_target == "grasp":
         arrays["grasp_point"], arrays["before_lift"] = _grasp_points(ds, arrays, episodes, ends)
@@ -390,6 +408,18 @@ def _build(cfg: TrainConfig, validation: bool = True) -> tuple[_Run, dict, Any]:
             f"policy.goal_frame={policy_cfg.goal_frame!r} keeps the goal in the world in the task's "
             f"world_goal_subtasks; {ds.task} names none (spec.TASK_SPECS)"
         )
+    if cfg.scene_shift and (
+        base_command != "stance" or TASK_SPECS[ds.task].family not in SHIFT_SUBTASK
+    ):
+        raise TrainConfigError(
+            f"scene_shift moves the scene and the pelvis goal of a stance task's walk to the box "
+            f"(spec.SHIFT_SUBTASK); {ds.task} is not one"
+        )
+    if cfg.scene_shift and cfg.encoder in CLOUDLESS_ENCODERS:
+        raise TrainConfigError(
+            f"scene_shift moves what the cloud shows; {cfg.encoder!r} reads no cloud, so its "
+            "goals would only be noise"
+        )
     precision = resolve_train_precision(cfg.precision, device)
     train_cfg = TrainConfig.from_dict(
         {**cfg.to_dict(), "policy": policy_cfg.to_dict(), "precision": precision}
@@ -422,7 +452,7 @@ def _build(cfg: TrainConfig, validation: bool = True) -> tuple[_Run, dict, Any]:
             precision=precision,
         ),
     }
-    arrays, ends = _load(ds, split.budget, policy_cfg)
+    arrays, ends = _load(ds, split.budget, policy_cfg, shift=bool(cfg.scene_shift))
     train_data = _windows(arrays, ends, policy_cfg)
     if len(train_data) == 0:
         raise DatasetError(
@@ -438,10 +468,23 @@ def _build(cfg: TrainConfig, validation: bool = True) -> tuple[_Run, dict, Any]:
         rng = np.random.default_rng(cfg.seed)
         n_val = min(len(val_data), cfg.max_val_windows)
         val_ids = np.sort(rng.choice(len(val_data), size=n_val, replace=False))
-    actions = train_data.action_extremes(model.planner_actions)
+    shift, transform = None, model.planner_actions
+    if cfg.scene_shift:
+        walks = train_data.count_wholly("shiftable")
+        if not walks:
+            raise TrainConfigError(
+                f"scene_shift: no training window lies wholly in the "
+                f"{SHIFT_SUBTASK[TASK_SPECS[ds.task].family]!r} subtask of {cfg.dataset}"
+            )
+        run_config["scene_shift_windows"] = {"moved": walks, "of": len(train_data)}
+        shift = SceneShift.fit(cfg.scene_shift, arrays["point_cloud"])
+        transform = shift.widened(transform)
+    actions = train_data.action_extremes(transform)
     model.fit_normalizers(actions, arrays["state"], arrays["point_cloud"])
     title = f"{ds.task} / {cfg.encoder} / n={split.n_demo} / seed {cfg.seed}"
-    run = _Run(cfg, out, ds.task, title, device, model, train_data, val_data, val_ids, precision)
+    run = _Run(
+        cfg, out, ds.task, title, device, model, train_data, val_data, val_ids, precision, shift
+    )
     return run, run_config, split
 
 
@@ -604,6 +647,9 @@ def _step(run: _Run, opt: _Optimisation, team: parallel.Team, ids, step: int) ->
     """One AdamW step on the batch ``ids`` (this process's share of it, gradients summed
     over the team) and the schedule's; returns the batch's loss. The EMA is the caller's."""
     batch = run.train_data.batch(ids, run.device)
+    if run.shift is not None:  # the same offsets in every process, and after a resume
+        seed = np.random.SeedSequence([run.cfg.seed, step]).generate_state(1, np.uint32)[0]
+        batch = run.shift(batch, torch.Generator().manual_seed(int(seed)))
     autocast = torch.autocast(run.device.type, torch.bfloat16, enabled=run.precision == "bf16")
     opt.optimizer.zero_grad(set_to_none=True)
     with autocast, team.step_rng(run.cfg.seed, step):

@@ -35,12 +35,17 @@ def window_indices(
     return np.concatenate(out).astype(np.int64)
 
 
+# per-step arrays a batch carries where the loaded arrays hold them (train/loop.py)
+OPTIONAL = ("world_goal", "place_goal", "place_frame", "grasp_point", "before_lift", "shiftable")
+
+
 class WindowDataset:
     """In-memory windows: ``batch(ids)`` gathers point_cloud (B, T_obs, N, 3), state
     (B, T_obs, S) and action (B, H, A) as float32 tensors, and the per-step flags of
     ``world_goal``, ``place_frame`` or ``before_lift`` (B, H) and goals ``place_goal`` or
     ``grasp_point`` (B, H, 2) where the arrays hold them (``PlannerConfig.goal_frame``,
-    ``wrist_frame``, ``keypoint_goal_weight``, ``keypoint_target``)."""
+    ``wrist_frame``, ``keypoint_goal_weight``, ``keypoint_target``), and ``shiftable``
+    (B, H) for ``TrainConfig.scene_shift``."""
 
     def __init__(
         self,
@@ -65,10 +70,14 @@ class WindowDataset:
         out = {"state": self.arrays["state"][obs], "action": self.arrays["action"][rows]}
         if clouds:
             out["point_cloud"] = self.arrays["point_cloud"][obs]
-        for key in ("world_goal", "place_goal", "place_frame", "grasp_point", "before_lift"):
+        for key in OPTIONAL:
             if key in self.arrays:
                 out[key] = self.arrays[key][rows]
         return {k: torch.from_numpy(v).to(device) for k, v in out.items()}
+
+    def count_wholly(self, key: str) -> int:
+        """How many windows hold the per-step flag ``key`` on every step."""
+        return int((self.arrays[key][self.index] > 0.5).all(axis=1).sum())
 
     def action_extremes(self, transform: Callable, block: int = 4096) -> torch.Tensor:
         """(2, A'): the smallest and largest entries over every window's actions after
