@@ -1,0 +1,97 @@
+"""Does a loco_manip_deep planner's stance goal follow the box? Two offline measures on the
+store's own observations at the first step of each demo's walk (``walk_to_box``; the robot
+still stands at its start, so the state cannot tell where the box is), every planned goal
+sampled from the same seeded noise:
+
+- held out: on every training episode outside the run's budget subset, the planned goal
+  (x, y in the world) against the demo's, its median error and the slope of planned on
+  demonstrated goal per axis over those episodes (1: follows the box, 0: one guess);
+- moved: on the budget demos themselves, the scene moved 10 cm along +-x and +-y
+  (``equivdp3.train.augment.SceneShift``, the hands kept, the crop the budget clouds'
+  extent), the planned goal's move per unit of the move asked (1: follows).
+
+    .venv/bin/python docs/results/task1-deep-shift/walk_follow.py STORE RUN [RUN ...]
+
+RUN: trained run directories (weights are not committed); STORE: the Task 1 deep store they
+were trained on. Prints one row per run.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from equivdp3.data.store import ReplayDataset
+from equivdp3.policy import DP3Planner
+from equivdp3.spec import Command
+from equivdp3.train.augment import SceneShift
+
+INTO_WALK = 0  # the robot still stands where it started: its state says nothing of the box
+MOVE = 0.10
+GOAL = slice(Command.BASE_GOAL.start, Command.BASE_GOAL.start + 2)
+
+
+def walk_start(ds, episode):
+    """(clouds (1, 2, N, 3), states (1, 2, S), the demo's goal x, y) at the walk's start."""
+    arrays, _ = ds.load([episode])
+    t = int(np.flatnonzero(ds.step_subtasks(episode) == "walk_to_box")[0]) + INTO_WALK
+    clouds = torch.as_tensor(arrays["point_cloud"][t - 1 : t + 1], dtype=torch.float32)[None]
+    states = torch.as_tensor(arrays["state"][t - 1 : t + 1], dtype=torch.float32)[None]
+    return clouds, states, arrays["action"][t, GOAL]
+
+
+def planned(planner, clouds, states):
+    """Each row from the same seeded noise, so rows differ by their observations only."""
+    rows = []
+    for c, s in zip(clouds, states, strict=True):
+        gen = torch.Generator().manual_seed(0)
+        rows.append(planner.sample(c[None], s[None], generator=gen)[0, 0, GOAL].numpy())
+    return np.stack(rows)
+
+
+def follow(store: str, run: Path) -> str:
+    torch.set_num_threads(1)
+    ds = ReplayDataset.open(store)
+    planner = DP3Planner.from_pretrained(run / "policy")
+    split = json.loads((run / "split.json").read_text())
+    budget = [int(e) for e in split["budget"]]
+    held = [e for e in split["train"] if int(e) not in budget]
+    got, want = [], []
+    for e in held:
+        clouds, states, goal = walk_start(ds, int(e))
+        got.append(planned(planner, clouds, states)[0])
+        want.append(goal)
+    got, want = np.array(got), np.array(want)
+    error = np.median(np.linalg.norm(got - want, axis=1))
+    slope = [np.polyfit(want[:, k], got[:, k], 1)[0] for k in range(2)]
+    shift = SceneShift.fit(MOVE, ds.load(budget)[0]["point_cloud"])
+    moves = np.array([[0, 0], [MOVE, 0], [-MOVE, 0], [0, MOVE], [0, -MOVE]])
+    ratios = []
+    for e in budget:
+        clouds, states, _ = walk_start(ds, e)
+        batch = {
+            "point_cloud": clouds.repeat(len(moves), 1, 1, 1),
+            "state": states.repeat(len(moves), 1, 1),
+            "action": torch.zeros(len(moves), 1, Command.BASE_GOAL.stop),
+        }
+        moved = shift.apply(batch, moves, torch.Generator().manual_seed(0))
+        asked = moved["action"][:, 0, GOAL].numpy()  # the world move each asks for
+        plan = planned(planner, moved["point_cloud"], moved["state"])
+        d_plan, d_ask = plan[1:] - plan[0], asked[1:] - asked[0]
+        ratios.append((d_plan * d_ask).sum(1) / (d_ask**2).sum(1))
+    r = np.mean(ratios, axis=0)
+    return (
+        f"{run.parent.parent.name}/{run.parent.name}/{run.name} | {len(held)} | {100 * error:.1f} cm"
+        f" | {slope[0]:+.2f}, {slope[1]:+.2f} | {r[0]:+.2f}, {r[1]:+.2f}, {r[2]:+.2f}, {r[3]:+.2f}"
+    )
+
+
+if __name__ == "__main__":
+    print(
+        "run | held-out episodes | median goal error | slope planned on demo goal x, y"
+        " | goal move per scene move +x, -x, +y, -y (budget demos)"
+    )
+    for path in sys.argv[2:]:
+        print(follow(sys.argv[1], Path(path)), flush=True)
