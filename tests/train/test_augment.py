@@ -103,11 +103,8 @@ def test_points_moved_out_of_the_clouds_extent_become_copies_of_kept_points():
     )
     moved = out["point_cloud"][1:]
     assert ((moved >= lo) & (moved <= hi)).all()
-    for r in range(moved.shape[0]):
-        for t in range(T_OBS):
-            # every point is either moved and inside, or a copy of one that is
-            rows = {tuple(p) for p in moved[r, t].numpy().round(6)}
-            assert len(rows) < N  # some points were lost to the crop and copied
+    for cloud in moved.reshape(-1, N, 3):  # some points left the extent and were copied
+        assert len({tuple(p) for p in cloud.numpy().round(6)}) < N
 
 
 def test_the_drawn_offsets_stay_within_the_square_skip_windows_leaving_the_walk_and_repeat():
@@ -141,7 +138,7 @@ def test_the_normaliser_sees_the_goals_at_each_corner_of_the_offset_square():
     torch.testing.assert_close(goals[rows], batch["action"][0])  # row 0 leaves the walk
 
 
-def _walk_store(path, task="loco_manip_deep"):
+def _walk_store(path, task="loco_manip_deep", subtasks=("walk_to_box", "carry")):
     return make_shapes_dataset(
         path,
         n_episodes=8,
@@ -149,6 +146,7 @@ def _walk_store(path, task="loco_manip_deep"):
         action_dim=COMMAND_DIM,
         state_dim=STATE_DIM,
         task=task,
+        subtasks=subtasks,
         states=walking_states,
     )
 
@@ -184,16 +182,7 @@ def test_scene_shift_is_refused_where_it_cannot_move_a_walk(tmp_path):
                 config(store, tmp_path / f"r{i}", encoder=encoder, scene_shift=0.05), progress=False
             )
         assert not (tmp_path / f"r{i}").exists()
-    no_walk = make_shapes_dataset(
-        tmp_path / "nw.zarr",
-        n_episodes=8,
-        length=40,
-        action_dim=COMMAND_DIM,
-        state_dim=STATE_DIM,
-        task="loco_manip_deep",
-        subtasks=("grasp", "carry"),
-        states=walking_states,
-    )
+    no_walk = _walk_store(tmp_path / "nw.zarr", subtasks=("grasp", "carry"))
     with pytest.raises(TrainConfigError, match="no training window lies wholly"):
         train(
             config(no_walk, tmp_path / "nw", encoder="pointnet", scene_shift=0.05), progress=False

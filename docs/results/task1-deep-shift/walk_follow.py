@@ -10,10 +10,10 @@ sampled from the same seeded noise:
   (``equivdp3.train.augment.SceneShift``, the hands kept, the crop the budget clouds'
   extent), the planned goal's move per unit of the move asked (1: follows).
 
-    .venv/bin/python docs/results/task1-deep-shift/walk_follow.py STORE RUN [RUN ...]
+    .venv/bin/python docs/results/task1-deep-shift/walk_follow.py STORE [LABEL=]RUN ...
 
-RUN: trained run directories (weights are not committed); STORE: the Task 1 deep store they
-were trained on. Prints one row per run.
+RUN: trained run directories (weights are not committed), each optionally labelled; STORE:
+the Task 1 deep store they were trained on. Prints one row per run (walk_follow.txt).
 """
 
 import json
@@ -51,7 +51,7 @@ def planned(planner, clouds, states):
     return np.stack(rows)
 
 
-def follow(store: str, run: Path) -> str:
+def follow(store: str, label: str, run: Path) -> str:
     torch.set_num_threads(1)
     ds = ReplayDataset.open(store)
     planner = DP3Planner.from_pretrained(run / "policy")
@@ -83,7 +83,7 @@ def follow(store: str, run: Path) -> str:
         ratios.append((d_plan * d_ask).sum(1) / (d_ask**2).sum(1))
     r = np.mean(ratios, axis=0)
     return (
-        f"{run.parent.parent.name}/{run.parent.name}/{run.name} | {len(held)} | {100 * error:.1f} cm"
+        f"{label} | {len(held)} | {100 * error:.1f} cm"
         f" | {slope[0]:+.2f}, {slope[1]:+.2f} | {r[0]:+.2f}, {r[1]:+.2f}, {r[2]:+.2f}, {r[3]:+.2f}"
     )
 
@@ -93,5 +93,6 @@ if __name__ == "__main__":
         "run | held-out episodes | median goal error | slope planned on demo goal x, y"
         " | goal move per scene move +x, -x, +y, -y (budget demos)"
     )
-    for path in sys.argv[2:]:
-        print(follow(sys.argv[1], Path(path)), flush=True)
+    for arg in sys.argv[2:]:
+        label, _, path = arg.rpartition("=")
+        print(follow(sys.argv[1], label or path, Path(path)), flush=True)

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from equivdp3 import geometry as tf
 from equivdp3.policy.goal_frame import pelvis_planar
 from equivdp3.spec import Command, State
 
@@ -34,10 +35,12 @@ GOAL = slice(Command.BASE_GOAL.start, Command.BASE_GOAL.start + 2)  # the pelvis
 HAND_BOX = ((-0.03, -0.05, -0.07), (0.17, 0.05, 0.08))
 
 
-def _rotation(yaw: np.ndarray) -> np.ndarray:
-    """(...,) yaw -> (..., 2, 2) planar rotations."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+def _turned(xy: np.ndarray, yaw: np.ndarray, inverse: bool = False) -> np.ndarray:
+    """(..., 2) planar vectors turned by ``yaw`` (...,), or by -yaw with ``inverse``."""
+    vector = np.concatenate([xy, np.zeros_like(xy[..., :1])], axis=-1)
+    frame = np.stack(np.broadcast_arrays(0.0, 0.0, yaw), axis=-1)
+    turn = tf.planar_in_frame if inverse else tf.planar_from_frame
+    return turn(vector, frame)[..., :2]
 
 
 @dataclass(frozen=True)
@@ -79,7 +82,7 @@ class SceneShift:
         rows, offset = torch.as_tensor(idx), offset[idx]
         state = batch["state"][rows].detach().cpu().double().numpy()  # (R, T, S)
         yaw = pelvis_planar(state)[..., 2]  # (R, T)
-        world = np.einsum("rij,rj->ri", _rotation(yaw[:, -1]), offset)  # (R, 2)
+        world = _turned(offset, yaw[:, -1])  # (R, 2)
         action = batch["action"].clone()
         action[rows, :, GOAL] += _tensor(world[:, None], action)
         out["action"] = action
@@ -88,7 +91,7 @@ class SceneShift:
             grasp[rows] += _tensor(offset[:, None], grasp)
             out["grasp_point"] = grasp
         if "point_cloud" in batch:
-            seen = np.einsum("rtji,rj->rti", _rotation(yaw), world)  # R(yaw_t)^T world
+            seen = _turned(world[:, None], yaw, inverse=True)  # (R, T, 2) from each pelvis
             out["point_cloud"] = self._move_clouds(batch, rows, seen, generator)
         return out
 
