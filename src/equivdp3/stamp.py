@@ -43,6 +43,7 @@ SIM_DEFINITION = ("sim", "robot", "experts", "perception", "geometry.py", "spec.
 NOT_SIMULATION = (
     "PLACE_GOAL_SUBTASK",
     "GRASP_SUBTASK",
+    "SHIFT_SUBTASK",
     "PRECISIONS",
     "BEYOND_PAPER_ENCODERS",
     "SIGHTED_ENCODERS",

@@ -12,7 +12,8 @@ observation's pelvis), the world goals and the grasp point with them. The robot'
 every training cloud (the camera's crop) are replaced by copies of kept points, as the camera
 pads a short cloud. Not re-created: points that would enter the crop, and changes of
 occlusion, so offsets stay small (centimetres to a decimetre). Validation windows are never
-moved.
+moved. Measured on Task 1 deep it does not help (docs/learning.md, "Tried and not adopted:
+scene-shift augmentation"), so it is off by default.
 """
 
 from __future__ import annotations

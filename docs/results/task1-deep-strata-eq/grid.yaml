@@ -1,6 +1,6 @@
 # Beyond the paper: the EquivDP3 cell of ../task1-deep-6000 (attention keypoints, keypoint 0
 # taught the grasp point in the sensor's axes, 6000-step schedule, training seed 42) with its
-# budget-10 subset drawn stratified by the box's start x, as grid_pointnet.yaml; ID only, 50
+# budget-10 subset drawn stratified by the box's start x, as ../task1-deep-strata; ID only, 50
 # seeded episodes (evaluation seed 0).
 name: task1-deep-strata
 preset: cpu
