@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from equivdp3.data import NotEnoughEpisodes, episode_values, make_split
+from equivdp3.data import NotEnoughEpisodes, episode_values, make_split, strata_values
 from equivdp3.train.windows import WindowDataset, window_indices
 
 
@@ -66,17 +66,41 @@ def test_a_stratified_budget_takes_one_episode_from_each_equal_count_group():
     assert make_split(200, 10, seed=42, strata=values).budget == s.budget  # deterministic
     assert make_split(200, 10, seed=1, strata=values).budget != s.budget
     assert make_split(200, None, strata=values).budget == s.train
-    with pytest.raises(ValueError, match="one finite value per episode"):
+    assert make_split(200, 10, seed=42, strata=values[:, None]).budget == s.budget
+    with pytest.raises(ValueError, match="one row per episode"):
         make_split(200, 10, strata=values[:-1])
     values[7] = np.nan
-    with pytest.raises(ValueError, match="one finite value per episode"):
+    with pytest.raises(ValueError, match="finite values"):
         make_split(200, 10, strata=values)
+
+
+def test_a_budget_stratified_over_two_values_covers_both():
+    """x and y of a box's start: the 10 demos fall 5 on each side of the training episodes'
+    median along the wider value, and every quadrant of the range holds one or more."""
+    low, high = np.array([0.5, -0.25]), np.array([1.0, 0.6])
+    for seed in range(20):
+        values = np.random.default_rng(seed).uniform(low, high, size=(200, 2))
+        s = make_split(200, 10, seed=seed, strata=values)
+        assert len(set(s.budget)) == 10 and set(s.budget) <= set(s.train)
+        scaled = (values[s.train] - values[s.train].min(0)) / np.ptp(values[s.train], 0)
+        wide = int(np.argmax(np.ptp(scaled, 0)))
+        ordered = np.sort(values[s.train, wide])
+        cut = ordered[len(ordered) // 2 - 1]
+        assert (values[s.budget, wide] <= cut).sum() == 5
+        quadrant = 2 * (values[s.budget, 0] > 0.75) + (values[s.budget, 1] > 0.175)
+        assert np.bincount(quadrant, minlength=4).min() >= 1
+        assert make_split(200, 10, seed=seed, strata=values).budget == s.budget
 
 
 def test_episode_values_read_a_dotted_path_and_say_what_is_missing():
     meta = [{"scene": {"box_start": [0.6, 0.1]}}, {"scene": {"box_start": [0.9, -0.2]}}]
     assert episode_values(meta, "scene.box_start.0") == [0.6, 0.9]
     assert episode_values(meta, "scene.box_start.1") == [0.1, -0.2]
+    both = strata_values(meta, "scene.box_start.0, scene.box_start.1")
+    np.testing.assert_array_equal(both, [[0.6, 0.1], [0.9, -0.2]])
+    assert strata_values(meta, "scene.box_start.0").shape == (2, 1)
+    with pytest.raises(KeyError, match="empty path"):
+        strata_values(meta, "scene.box_start.0,")
     with pytest.raises(KeyError, match="episode 0's metadata has no 'scene.box.0'.*'box'"):
         episode_values(meta, "scene.box.0")
     with pytest.raises(KeyError, match="stuck at '2'"):

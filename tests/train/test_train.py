@@ -105,6 +105,8 @@ def test_a_stratified_budget_is_recorded_and_a_bad_path_fails_first(dataset, tmp
     assert [len(set(g.tolist()) & set(split["budget"])) for g in groups] == [1] * 6
     with pytest.raises(TrainConfigError, match="budget_strata.*'subtasks.0.name'.*not a number"):
         train(config(dataset, tmp_path / "bad", budget_strata="subtasks.0.name"), progress=False)
+    with pytest.raises(TrainConfigError, match="budget_strata.*no 'scene.nowhere'"):
+        train(config(dataset, tmp_path / "bad", budget_strata="seed,scene.nowhere"), progress=False)
     assert not (tmp_path / "bad").exists()
 
 

@@ -10,7 +10,10 @@ A random subset of a few demos can leave part of a task's range uncovered, and a
 then fails there whatever its encoder (docs/learning.md, "Budget subsets"). ``strata`` (one
 value per episode, e.g. the box's start x) draws the budget stratified instead: the
 training episodes ordered by that value are cut into n_demo groups of near-equal size, and
-one episode is drawn from each, with the same seeding.
+one episode is drawn from each, with the same seeding. With several values per episode
+(e.g. the box's start x and y) the groups are cells of a k-d partition: the episodes are
+halved, by count, along the value of widest spread (relative to its range over the training
+episodes), and each half again, until there are n_demo cells.
 """
 
 from __future__ import annotations
@@ -59,8 +62,8 @@ def make_split(
     strata_name: str | None = None,
 ) -> Split:
     """The split and the budget subset (n_demo None: the whole training split); ``strata``,
-    one value per episode, draws the subset stratified by it (``strata_name`` says what it
-    is, for split.json)."""
+    one value per episode (shape (E,)) or several (shape (E, d)), draws the subset
+    stratified by them (``strata_name`` says what they are, for split.json)."""
     train, val = train_val_split(n_episodes, val_fraction, seed)
     if n_demo is None:
         n_demo = len(train)
@@ -78,14 +81,48 @@ def make_split(
         budget = rng.choice(np.asarray(train), size=n_demo, replace=False).tolist()
     else:
         values = np.asarray(strata, dtype=float)
-        if values.shape != (n_episodes,) or not np.isfinite(values).all():
+        if values.ndim == 2 and values.shape[1] == 1:
+            values = values[:, 0]
+        if (
+            values.ndim not in (1, 2)
+            or len(values) != n_episodes
+            or values.size == 0
+            or not np.isfinite(values).all()
+        ):
             raise ValueError(
-                f"strata must hold one finite value per episode ({n_episodes}), got "
+                f"strata must hold finite values, one row per episode ({n_episodes}), got "
                 f"shape {values.shape}"
             )
-        ordered = np.asarray(train)[np.argsort(values[train], kind="stable")]
-        budget = [int(g[rng.integers(len(g))]) for g in np.array_split(ordered, n_demo)]
+        if values.ndim == 1:
+            ordered = np.asarray(train)[np.argsort(values[train], kind="stable")]
+            groups = np.array_split(ordered, n_demo)
+        else:
+            span = np.ptp(values[train], axis=0)
+            scaled = (values - values[train].min(axis=0)) / np.where(span > 0, span, 1.0)
+            groups = _kd_cells(scaled, np.asarray(train), n_demo)
+        budget = [int(g[rng.integers(len(g))]) for g in groups]
     return Split(n_episodes, val_fraction, seed, n_demo, train, val, sorted(budget), strata_name)
+
+
+def _kd_cells(values: np.ndarray, members: np.ndarray, n: int) -> list[np.ndarray]:
+    """``members`` (rows of ``values``, at least n) cut into n cells of near-equal count by
+    halving along the column of widest spread, recursively."""
+    if n == 1:
+        return [members]
+    axis = int(np.argmax(np.ptp(values[members], axis=0)))
+    ordered = members[np.argsort(values[members, axis], kind="stable")]
+    left = n // 2
+    cut = round(len(ordered) * left / n)
+    return _kd_cells(values, ordered[:cut], left) + _kd_cells(values, ordered[cut:], n - left)
+
+
+def strata_values(episode_meta: Sequence[dict], spec: str) -> np.ndarray:
+    """The numbers ``make_split`` stratifies by: one column per comma-separated dotted path
+    of ``spec`` (``scene.box_start.0,scene.box_start.1``: the box's start x and y)."""
+    paths = [p.strip() for p in spec.split(",")]
+    if not all(paths):
+        raise KeyError(f"{spec!r} has an empty path; give dotted paths separated by commas")
+    return np.column_stack([episode_values(episode_meta, p) for p in paths])
 
 
 def episode_values(episode_meta: Sequence[dict], path: str) -> list[float]:

@@ -32,7 +32,9 @@ class TrainConfig:
     split_seed: int = 42
     # draw the budget subset stratified by this number of each episode's metadata (a dotted
     # path, e.g. "scene.box_start.0": the box's start x), one demo per equal-count group of
-    # the training episodes ordered by it (None: a random subset, the paper's draw)
+    # the training episodes ordered by it; several comma-separated paths ("...0,...1": x and
+    # y) stratify over all of them (a k-d partition, data/splits.py); None: a random subset,
+    # the paper's draw
     budget_strata: str | None = None
     # beyond the paper: move the scene in each training window of the walk to the box
     # (spec.SHIFT_SUBTASK) by a planar offset drawn uniformly within +- this many metres per

@@ -26,7 +26,7 @@ import numpy as np
 import torch
 
 from equivdp3 import geometry as tf
-from equivdp3.data import DatasetError, episode_values, make_split, validate
+from equivdp3.data import DatasetError, make_split, strata_values, validate
 from equivdp3.io import (
     append_jsonl,
     atomic_write_json,
@@ -345,7 +345,7 @@ def _build(cfg: TrainConfig, validation: bool = True) -> tuple[_Run, dict, Any]:
     strata = None
     if cfg.budget_strata is not None:
         try:
-            strata = episode_values(ds.episode_meta, cfg.budget_strata)
+            strata = strata_values(ds.episode_meta, cfg.budget_strata)
         except KeyError as e:
             raise TrainConfigError(f"budget_strata: {cfg.dataset}: {e.args[0]}") from None
     split = make_split(
