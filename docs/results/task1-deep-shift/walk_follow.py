@@ -10,7 +10,13 @@ sampled from the same seeded noise:
   (``equivdp3.train.augment.SceneShift``, the hands kept, the crop the budget clouds'
   extent), the planned goal's move per unit of the move asked (1: follows).
 
-    .venv/bin/python docs/results/task1-deep-shift/walk_follow.py STORE [LABEL=]RUN ...
+With ``--along`` instead: on the held-out episodes, the median planned-goal error at the
+first step of the walk, a third and two thirds into it and at its last step (the demo's
+own observations: does the goal get better as the box comes near?), and the same with
+each episode's clouds swapped for the next held-out episode's at that point of its walk
+(the state kept: how much of the goal comes from the cloud?).
+
+    .venv/bin/python docs/results/task1-deep-shift/walk_follow.py [--along] STORE [LABEL=]RUN ...
 
 RUN: trained run directories (weights are not committed), each optionally labelled; STORE:
 the Task 1 deep store they were trained on. Prints one row per run (walk_follow.txt).
@@ -28,15 +34,18 @@ from equivdp3.policy import DP3Planner
 from equivdp3.spec import Command
 from equivdp3.train.augment import SceneShift
 
-INTO_WALK = 0  # the robot still stands where it started: its state says nothing of the box
 MOVE = 0.10
+ALONG = (0.0, 1 / 3, 2 / 3, 1.0)  # fractions of the walk to the box
 GOAL = slice(Command.BASE_GOAL.start, Command.BASE_GOAL.start + 2)
 
 
-def walk_start(ds, episode):
-    """(clouds (1, 2, N, 3), states (1, 2, S), the demo's goal x, y) at the walk's start."""
+def walk_start(ds, episode, fraction=0.0):
+    """(clouds (1, 2, N, 3), states (1, 2, S), the demo's goal x, y) that far into the walk
+    (0: its first step, where the robot still stands at its start and its state says nothing
+    of the box)."""
     arrays, _ = ds.load([episode])
-    t = int(np.flatnonzero(ds.step_subtasks(episode) == "walk_to_box")[0]) + INTO_WALK
+    walk = np.flatnonzero(ds.step_subtasks(episode) == "walk_to_box")
+    t = int(walk[round(fraction * (len(walk) - 1))])
     clouds = torch.as_tensor(arrays["point_cloud"][t - 1 : t + 1], dtype=torch.float32)[None]
     states = torch.as_tensor(arrays["state"][t - 1 : t + 1], dtype=torch.float32)[None]
     return clouds, states, arrays["action"][t, GOAL]
@@ -51,16 +60,40 @@ def planned(planner, clouds, states):
     return np.stack(rows)
 
 
-def follow(store: str, label: str, run: Path) -> str:
+def opened(store: str, run: Path):
+    """(store, planner, budget demos, training episodes outside the budget)."""
     torch.set_num_threads(1)
     ds = ReplayDataset.open(store)
     planner = DP3Planner.from_pretrained(run / "policy")
     split = json.loads((run / "split.json").read_text())
     budget = [int(e) for e in split["budget"]]
-    held = [e for e in split["train"] if int(e) not in budget]
+    return ds, planner, budget, [int(e) for e in split["train"] if int(e) not in budget]
+
+
+def along(store: str, label: str, run: Path) -> str:
+    ds, planner, _, held = opened(store, run)
+    own, swapped = [], []
+    for i, e in enumerate(held):
+        own.append([])
+        swapped.append([])
+        for fraction in ALONG:
+            clouds, states, goal = walk_start(ds, e, fraction)
+            other = walk_start(ds, held[(i + 1) % len(held)], fraction)[0]
+            plans = planned(planner, torch.cat([clouds, other]), states.repeat(2, 1, 1))
+            own[-1].append(np.linalg.norm(plans[0] - goal))
+            swapped[-1].append(np.linalg.norm(plans[1] - goal))
+    cells = [
+        f"{100 * a:.1f} / {100 * b:.1f} cm"
+        for a, b in zip(*np.median([own, swapped], 1), strict=True)
+    ]
+    return f"{label} | {len(held)} | " + " | ".join(cells)
+
+
+def follow(store: str, label: str, run: Path) -> str:
+    ds, planner, budget, held = opened(store, run)
     got, want = [], []
     for e in held:
-        clouds, states, goal = walk_start(ds, int(e))
+        clouds, states, goal = walk_start(ds, e)
         got.append(planned(planner, clouds, states)[0])
         want.append(goal)
     got, want = np.array(got), np.array(want)
@@ -89,10 +122,18 @@ def follow(store: str, label: str, run: Path) -> str:
 
 
 if __name__ == "__main__":
-    print(
-        "run | held-out episodes | median goal error | slope planned on demo goal x, y"
-        " | goal move per scene move +x, -x, +y, -y (budget demos)"
-    )
-    for arg in sys.argv[2:]:
+    on_the_way = sys.argv[1] == "--along"
+    store, *runs = sys.argv[2:] if on_the_way else sys.argv[1:]
+    if on_the_way:
+        print(
+            "run | held-out episodes | median goal error, own / swapped clouds: at the walk's"
+            " start | a third into it | two thirds | its last step"
+        )
+    else:
+        print(
+            "run | held-out episodes | median goal error | slope planned on demo goal x, y"
+            " | goal move per scene move +x, -x, +y, -y (budget demos)"
+        )
+    for arg in runs:
         label, _, path = arg.rpartition("=")
-        print(follow(sys.argv[1], label or path, Path(path)), flush=True)
+        print((along if on_the_way else follow)(store, label or path, Path(path)), flush=True)
