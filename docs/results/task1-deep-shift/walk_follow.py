@@ -39,16 +39,24 @@ ALONG = (0.0, 1 / 3, 2 / 3, 1.0)  # fractions of the walk to the box
 GOAL = slice(Command.BASE_GOAL.start, Command.BASE_GOAL.start + 2)
 
 
-def walk_start(ds, episode, fraction=0.0):
-    """(clouds (1, 2, N, 3), states (1, 2, S), the demo's goal x, y) that far into the walk
-    (0: its first step, where the robot still stands at its start and its state says nothing
-    of the box)."""
+def walk_points(ds, episode, fractions=(0.0,)):
+    """Per fraction of the walk (0: its first step, where the robot still stands at its
+    start and its state says nothing of the box): clouds (1, 2, N, 3), states (1, 2, S) and
+    the demo's goal x, y there; the episode is read once."""
     arrays, _ = ds.load([episode])
     walk = np.flatnonzero(ds.step_subtasks(episode) == "walk_to_box")
-    t = int(walk[round(fraction * (len(walk) - 1))])
-    clouds = torch.as_tensor(arrays["point_cloud"][t - 1 : t + 1], dtype=torch.float32)[None]
-    states = torch.as_tensor(arrays["state"][t - 1 : t + 1], dtype=torch.float32)[None]
-    return clouds, states, arrays["action"][t, GOAL]
+    points = []
+    for fraction in fractions:
+        t = int(walk[round(fraction * (len(walk) - 1))])
+        window = slice(t - 1, t + 1)
+        points.append(
+            (
+                torch.as_tensor(arrays["point_cloud"][window], dtype=torch.float32)[None],
+                torch.as_tensor(arrays["state"][window], dtype=torch.float32)[None],
+                arrays["action"][t, GOAL],
+            )
+        )
+    return points
 
 
 def planned(planner, clouds, states):
@@ -72,13 +80,13 @@ def opened(store: str, run: Path):
 
 def along(store: str, label: str, run: Path) -> str:
     ds, planner, _, held = opened(store, run)
+    points = [walk_points(ds, e, ALONG) for e in held]
     own, swapped = [], []
-    for i, e in enumerate(held):
+    for i, episode_points in enumerate(points):
         own.append([])
         swapped.append([])
-        for fraction in ALONG:
-            clouds, states, goal = walk_start(ds, e, fraction)
-            other = walk_start(ds, held[(i + 1) % len(held)], fraction)[0]
+        for k, (clouds, states, goal) in enumerate(episode_points):
+            other = points[(i + 1) % len(points)][k][0]
             plans = planned(planner, torch.cat([clouds, other]), states.repeat(2, 1, 1))
             own[-1].append(np.linalg.norm(plans[0] - goal))
             swapped[-1].append(np.linalg.norm(plans[1] - goal))
@@ -93,7 +101,7 @@ def follow(store: str, label: str, run: Path) -> str:
     ds, planner, budget, held = opened(store, run)
     got, want = [], []
     for e in held:
-        clouds, states, goal = walk_start(ds, e)
+        clouds, states, goal = walk_points(ds, e)[0]
         got.append(planned(planner, clouds, states)[0])
         want.append(goal)
     got, want = np.array(got), np.array(want)
@@ -103,7 +111,7 @@ def follow(store: str, label: str, run: Path) -> str:
     moves = np.array([[0, 0], [MOVE, 0], [-MOVE, 0], [0, MOVE], [0, -MOVE]])
     ratios = []
     for e in budget:
-        clouds, states, _ = walk_start(ds, e)
+        clouds, states, _ = walk_points(ds, e)[0]
         batch = {
             "point_cloud": clouds.repeat(len(moves), 1, 1, 1),
             "state": states.repeat(len(moves), 1, 1),
