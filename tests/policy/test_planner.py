@@ -770,3 +770,30 @@ def test_the_keypoint_goal_loss_reads_the_goal_from_the_pelvis_and_teaches_the_k
         opt.step()
     last, corr = held_out()
     assert last < 0.05 * first and corr > max(0.8, first_corr + 0.1)
+
+
+def test_withheld_state_parts_do_not_reach_the_plan(tmp_path):
+    from equivdp3.spec import STATE_DIM, State
+
+    planner = tiny(state_dim=STATE_DIM, state_withheld=["base_pos"])
+    planner.fit_normalizers(torch.randn(50, 4) * 3, torch.randn(50, STATE_DIM))
+    planner.save_pretrained(tmp_path / "p")
+    loaded = DP3Planner.from_pretrained(tmp_path / "p")
+    assert loaded.config.state_withheld == ("base_pos",)
+    rng = np.random.default_rng(0)
+    history = [obs(rng, s=STATE_DIM), obs(rng, s=STATE_DIM)]
+    moved = [dict(o, state=o["state"].copy()) for o in history]
+    for o in moved:
+        o["state"][State.BASE_POS] += (1.5, -2.0, 0.3)
+    turned = [dict(o, state=o["state"].copy()) for o in history]
+    turned[-1]["state"][State.BASE_QUAT] = (0.0, 0.0, 0.0, 1.0)
+
+    def plan(h):
+        return loaded.predict_action_chunk(h, generator=torch.Generator().manual_seed(3))
+
+    np.testing.assert_array_equal(plan(history), plan(moved))
+    assert np.abs(plan(history) - plan(turned)).max() > 1e-4
+    with pytest.raises(PolicyConfigError, match="unknown part 'pelvis'.*base_pos"):
+        preset("cpu", state_withheld=["pelvis"])
+    with pytest.raises(PolicyConfigError, match="'base_quat' lies beyond state_dim = 5"):
+        preset("cpu", state_dim=5, state_withheld=["base_quat"])

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from equivdp3.policy.exceptions import PolicyConfigError
+from equivdp3.spec import State
 
 AUTO_MIN_PARAMS = 20_000_000  # below this a U-Net is bound by per-op overhead, not weights
 
@@ -84,12 +85,18 @@ class PlannerConfig:
     # place goal, which sampling reads off the first keypoint; a flag entry per planned step
     # says which; goal_frame.py). Needs keypoint_goal_weight, which teaches that keypoint
     wrist_frame: str = "pelvis"
+    # beyond the paper, off by default: parts of the proprioception the planner does not
+    # see, by their ``spec.State`` names in lower case (e.g. "base_pos": the pelvis's world
+    # position, from which a planner can read where it has walked). They enter the state MLP
+    # as the middle of their training range; the goal frames still read the full state
+    state_withheld: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         self.down_dims = tuple(int(d) for d in self.down_dims)
         self.state_mlp_dims = tuple(int(d) for d in self.state_mlp_dims)
         self.action_deadband = tuple(float(v) for v in self.action_deadband)
         self.encoder_kwargs = dict(self.encoder_kwargs)
+        self.state_withheld = tuple(str(name) for name in self.state_withheld)
         positive = (
             "state_dim action_dim num_points n_obs_steps horizon n_action_steps kernel_size "
             "n_groups step_embed_dim num_train_timesteps num_inference_steps"
@@ -189,6 +196,14 @@ class PlannerConfig:
                 "it needs keypoint_target='grasp' (and keypoint_goal_weight > 0) to teach that "
                 "keypoint the grasp point"
             )
+        for name in self.state_withheld:
+            if name != name.lower() or not isinstance(getattr(State, name.upper(), None), slice):
+                parts = sorted(k.lower() for k, v in vars(State).items() if isinstance(v, slice))
+                raise PolicyConfigError(f"state_withheld: unknown part {name!r}; known: {parts}")
+            if getattr(State, name.upper()).stop > self.state_dim:
+                raise PolicyConfigError(
+                    f"state_withheld: {name!r} lies beyond state_dim = {self.state_dim}"
+                )
         if self.cloud_normalisation not in CLOUD_NORMALISATIONS:
             raise PolicyConfigError(
                 f"cloud_normalisation must be one of {CLOUD_NORMALISATIONS}, got "
@@ -229,6 +244,7 @@ class PlannerConfig:
         out["down_dims"] = list(self.down_dims)
         out["state_mlp_dims"] = list(self.state_mlp_dims)
         out["action_deadband"] = list(self.action_deadband)
+        out["state_withheld"] = list(self.state_withheld)
         return out
 
     @classmethod

@@ -47,7 +47,7 @@ from equivdp3.policy.goal_frame import (
 )
 from equivdp3.policy.normalizer import IsotropicScale, MinMaxNormalizer
 from equivdp3.policy.unet import ConditionalUnet1D
-from equivdp3.spec import PRECISIONS, Command
+from equivdp3.spec import PRECISIONS, Command, State
 
 FORMAT = "equivdp3.policy/1"
 AUTO_MIN_GAIN = 0.9  # auto leaves fp32 only for a path at most this fraction of its time
@@ -200,6 +200,10 @@ class DP3Planner(nn.Module):
             config.state_dim, min_span=config.state_min_span, clip=config.state_clip
         )
         self.cloud_scale = IsotropicScale()
+        seen = torch.ones(config.state_dim)
+        for name in config.state_withheld:
+            seen[getattr(State, name.upper())] = 0.0
+        self.register_buffer("state_seen", seen, persistent=False)
         self.device = torch.device(device)
         self.to(self.device)
         self._train_scheduler = None
@@ -334,7 +338,10 @@ class DP3Planner(nn.Module):
             keypoint = keypoint * self.cloud_scale.radius.to(keypoint.dtype)
         else:
             z = self.encoder(flat)
-        s = self.state_mlp(self.state_normalizer.normalize(state.reshape(b * t, -1)))
+        s = self.state_normalizer.normalize(state.reshape(b * t, -1))
+        if self.config.state_withheld:
+            s = s * self.state_seen.to(s.dtype)
+        s = self.state_mlp(s)
         return torch.cat([z.to(s.dtype), s], dim=-1).reshape(b, -1), keypoint
 
     def _schedulers(self):
