@@ -797,3 +797,70 @@ def test_withheld_state_parts_do_not_reach_the_plan(tmp_path):
         preset("cpu", state_withheld=["pelvis"])
     with pytest.raises(PolicyConfigError, match="'base_quat' lies beyond state_dim = 5"):
         preset("cpu", state_dim=5, state_withheld=["base_quat"])
+
+
+def test_the_position_is_withheld_only_while_the_goal_is_relative(monkeypatch):
+    """``state_withheld_while="relative_goal"``: refused without a flagged goal frame or
+    parts to withhold; a sample whose flag says world sees the withheld parts, the others
+    do not, in the conditioning and in sampling (which plans withheld first and plans again,
+    from the same noise, for the samples whose plan says world); training passes the
+    window's current flag."""
+    from equivdp3.spec import COMMAND_DIM, STATE_DIM, State
+
+    hide = dict(state_withheld=["base_pos"], state_withheld_while="relative_goal")
+    with pytest.raises(PolicyConfigError, match="flagged goal_frame"):
+        preset("cpu", **hide)
+    with pytest.raises(PolicyConfigError, match="needs state_withheld"):
+        preset("cpu", goal_frame="subtask", state_withheld_while="relative_goal")
+    with pytest.raises(PolicyConfigError, match="state_withheld_while must be one of"):
+        preset("cpu", state_withheld_while="sometimes")
+    torch.manual_seed(0)
+    small = dict(TINY, action_dim=COMMAND_DIM, state_dim=STATE_DIM, horizon=8, n_action_steps=4)
+    planner = DP3Planner(preset("cpu", goal_frame="subtask", **hide, **small), seed=0)
+    planner.fit_normalizers(torch.rand(50, COMMAND_DIM + 1), torch.randn(50, STATE_DIM) * 2)
+    points, state = torch.randn(2, 2, 32, 3), torch.randn(2, 2, STATE_DIM)
+    moved = state.clone()
+    moved[..., State.BASE_POS] += 0.5
+    world = torch.tensor([0.0, 1.0])
+    with torch.no_grad():
+        before = planner._condition(points, state, located=False, world=world)[0]
+        after = planner._condition(points, moved, located=False, world=world)[0]
+    torch.testing.assert_close(before[0], after[0], rtol=0, atol=0)
+    assert (before[1] - after[1]).abs().max() > 1e-4
+
+    real = planner.denoise
+    calls = []
+
+    def flag_first_row_world(cond, noise):
+        x = real(cond, noise)
+        if not calls:  # the withheld pass: row 0 plans world, row 1 relative
+            x[:, planner.config.action_start, -1] = torch.tensor([1.0, -1.0])
+        calls.append((cond.clone(), noise.clone()))
+        return x
+
+    monkeypatch.setattr(planner, "denoise", flag_first_row_world)
+    planner.sample(points, state, generator=torch.Generator().manual_seed(1))
+    (withheld, noise), (full, again) = calls
+    assert full.shape[0] == 1
+    torch.testing.assert_close(again, noise[:1], rtol=0, atol=0)
+    with torch.no_grad():
+        want = planner._condition(points, state, located=False, world=torch.ones(2))[0]
+        torch.testing.assert_close(full[0], want[0])
+        torch.testing.assert_close(withheld, planner.condition(points, state))
+
+    seen = {}
+    real_condition = planner._condition
+
+    def record(*args, world=None, **kwargs):
+        seen["world"] = world
+        return real_condition(*args, world=world, **kwargs)
+
+    monkeypatch.setattr(planner, "_condition", record)
+    batch = {
+        "point_cloud": points,
+        "state": state,
+        "action": torch.rand(2, 8, COMMAND_DIM),
+        "world_goal": torch.tensor([[0.0] * 8, [0.0] + [1.0] * 7]),
+    }
+    planner.compute_loss(batch, generator=torch.Generator().manual_seed(0))
+    torch.testing.assert_close(seen["world"], batch["world_goal"][:, 1])

@@ -21,6 +21,7 @@ CLOUD_NORMALISATIONS = ("none", "isotropic")
 GOAL_FRAMES = ("world", "pelvis", "subtask", "keypoint", "keypoint_world")  # goal_frame.py
 WRIST_FRAMES = ("pelvis", "place")  # goal_frame.py
 KEYPOINT_TARGETS = ("goal", "grasp")  # planner.keypoint_goal_loss
+STATE_WITHHOLDING = ("always", "relative_goal")  # planner._join
 
 
 @dataclass
@@ -90,6 +91,12 @@ class PlannerConfig:
     # position, from which a planner can read where it has walked). They enter the state MLP
     # as the middle of their training range; the goal frames still read the full state
     state_withheld: tuple[str, ...] = ()
+    # when: "always", or "relative_goal": only on steps whose goal is planned outside the
+    # world (a flagged goal_frame; Task 1: the walk to the box and the grasp), so the carry
+    # to a bin fixed in the world still sees where the robot is. Training reads the window's
+    # current flag, sampling its own: it plans withheld and plans again with the full state
+    # where that plan's first executed step is flagged world (planner.sample)
+    state_withheld_while: str = "always"
 
     def __post_init__(self) -> None:
         self.down_dims = tuple(int(d) for d in self.down_dims)
@@ -204,6 +211,20 @@ class PlannerConfig:
                 raise PolicyConfigError(
                     f"state_withheld: {name!r} lies beyond state_dim = {self.state_dim}"
                 )
+        if self.state_withheld_while not in STATE_WITHHOLDING:
+            raise PolicyConfigError(
+                f"state_withheld_while must be one of {STATE_WITHHOLDING}, got "
+                f"{self.state_withheld_while!r}"
+            )
+        if self.state_withheld_while == "relative_goal" and not (
+            self.state_withheld and self.flags_world_goal
+        ):
+            raise PolicyConfigError(
+                "state_withheld_while='relative_goal' withholds state_withheld on the steps a "
+                "goal flag marks relative; it needs state_withheld and a flagged goal_frame "
+                f"(subtask, keypoint, keypoint_world), got {self.state_withheld} and "
+                f"{self.goal_frame!r}"
+            )
         if self.cloud_normalisation not in CLOUD_NORMALISATIONS:
             raise PolicyConfigError(
                 f"cloud_normalisation must be one of {CLOUD_NORMALISATIONS}, got "

@@ -318,31 +318,53 @@ class DP3Planner(nn.Module):
         return self._condition(points, state, located=False)[0]
 
     def _condition(
-        self, points: torch.Tensor, state: torch.Tensor, located: bool
+        self,
+        points: torch.Tensor,
+        state: torch.Tensor,
+        located: bool,
+        world: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor | None]:
         """``condition``, and where ``located``, the current cloud's first keypoint, x and y
-        in metres (B, 2), from the same encoder pass."""
-        b, t = state.shape[:2]
+        in metres (B, 2), from the same encoder pass. ``world``: see ``_join``."""
+        z, keypoint = self._encode(points, state.shape[1], located)
+        return self._join(z, state, world), keypoint
+
+    def _encode(
+        self, points: torch.Tensor, t: int, located: bool
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """Cloud latents (B * T_obs, L) and, where ``located``, the first keypoint (B, 2)."""
         if points.dim() != 4:
             raise encoders.InvalidPointCloud(
                 f"expected clouds of shape (B, T_obs, N, 3), got {tuple(points.shape)}"
             )
+        b = points.shape[0]
         flat = points.reshape(b * t, *points.shape[2:])
         if self.config.cloud_normalisation == "isotropic" and flat.shape[-1] == 3:
             flat = self.cloud_scale(flat)
-        keypoint = None
-        if located:
-            z, keypoints = self.encoder.located(flat)
-            # keypoints move with a scale of the cloud, so the normalisation is undone on them
-            keypoint = keypoints.reshape(b, t, *keypoints.shape[1:])[:, -1, 0, :2]
-            keypoint = keypoint * self.cloud_scale.radius.to(keypoint.dtype)
-        else:
-            z = self.encoder(flat)
+        if not located:
+            return self.encoder(flat), None
+        z, keypoints = self.encoder.located(flat)
+        # keypoints move with a scale of the cloud, so the normalisation is undone on them
+        keypoint = keypoints.reshape(b, t, *keypoints.shape[1:])[:, -1, 0, :2]
+        return z, keypoint * self.cloud_scale.radius.to(keypoint.dtype)
+
+    def _join(
+        self, z: torch.Tensor, state: torch.Tensor, world: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        """Cloud latents and the state MLP's features -> o_cond (B, T_obs * (L + 64)), the
+        ``state_withheld`` parts set to the middle of their range; with
+        ``state_withheld_while="relative_goal"`` only for samples whose ``world`` (B,) flag
+        is below one half (None: every sample withheld)."""
+        b, t = state.shape[:2]
         s = self.state_normalizer.normalize(state.reshape(b * t, -1))
         if self.config.state_withheld:
-            s = s * self.state_seen.to(s.dtype)
+            seen = self.state_seen.to(s.dtype).expand(b, t, -1)
+            if world is not None and self.config.state_withheld_while == "relative_goal":
+                shown = (world > 0.5).reshape(b, 1, 1)
+                seen = torch.where(shown, torch.ones_like(seen), seen)
+            s = s * seen.reshape(b * t, -1)
         s = self.state_mlp(s)
-        return torch.cat([z.to(s.dtype), s], dim=-1).reshape(b, -1), keypoint
+        return torch.cat([z.to(s.dtype), s], dim=-1).reshape(b, -1)
 
     def _schedulers(self):
         if self._train_scheduler is None:
@@ -375,6 +397,7 @@ class DP3Planner(nn.Module):
         whole batch, so shares over disjoint rows add up to the batch's loss and its
         gradient (data parallelism, ``train/parallel.py``)."""
         rows = slice(None) if rows is None else rows
+        c = self.config
         scheduler, _ = self._schedulers()
         x0 = self.action_normalizer.normalize(self.planner_actions(batch))
         b = x0.shape[0]
@@ -384,13 +407,16 @@ class DP3Planner(nn.Module):
         )
         if x0[rows].shape[0] == 0:
             return x0.new_zeros(())  # an empty share (the draws above keep the generator in step)
-        weight = self.config.keypoint_goal_weight
+        weight = c.keypoint_goal_weight
+        world = None
+        if c.state_withheld_while == "relative_goal":
+            world = batch["world_goal"][rows, c.action_start]
         cond, keypoint = self._condition(
-            batch["point_cloud"][rows], batch["state"][rows], located=bool(weight)
+            batch["point_cloud"][rows], batch["state"][rows], located=bool(weight), world=world
         )
         noisy = scheduler.add_noise(x0[rows], noise[rows], steps[rows])
         pred = self.unet(noisy, steps[rows], cond)
-        target = (x0 if self.config.prediction_type == "sample" else noise)[rows]
+        target = (x0 if c.prediction_type == "sample" else noise)[rows]
         loss = F.mse_loss(pred, target, reduction="sum") / x0.numel()
         if weight:
             loss = loss + weight * self.keypoint_goal_loss(batch, rows, keypoint)
@@ -485,12 +511,20 @@ class DP3Planner(nn.Module):
         c = self.config
         was_training = self.training
         self.eval()
-        cond, keypoint = self._condition(points, state, located=c.reads_keypoint)
+        z, keypoint = self._encode(points, state.shape[1], located=c.reads_keypoint)
+        cond = self._join(z, state)
         gen = generator if generator is not None else self._generator
         noise = torch.randn(
             (cond.shape[0], c.horizon, c.planned_dim), generator=gen, dtype=torch.float32
-        )
-        x = self.action_normalizer.unnormalize(self.denoise(cond, noise.to(self.device)))
+        ).to(self.device)
+        x = self.action_normalizer.unnormalize(self.denoise(cond, noise))
+        if c.state_withheld_while == "relative_goal":
+            world = x[:, c.action_start, -1] > 0.5
+            if world.any():
+                full = self._join(
+                    z[world.repeat_interleave(state.shape[1])], state[world], world[world]
+                )
+                x[world] = self.action_normalizer.unnormalize(self.denoise(full, noise[world]))
         if c.goal_frame == "pelvis":
             x = goal_to_world(x, state)
         elif c.goal_frame == "subtask":
