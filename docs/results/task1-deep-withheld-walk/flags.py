@@ -27,14 +27,9 @@ EVERY = 24
 
 def flags(planner, clouds, states, world):
     """The planned flag of each window's first executed step (above one half: world)."""
-    c = planner.config
-    z, _ = planner._encode(clouds, states.shape[1], located=False)
-    cond = planner._join(z, states, world)
-    noise = torch.randn(
-        (len(states), c.horizon, c.planned_dim), generator=torch.Generator().manual_seed(0)
-    )
-    window = planner.action_normalizer.unnormalize(planner.denoise(cond, noise))
-    return (window[:, c.action_start, -1] > 0.5).numpy()
+    gen = torch.Generator().manual_seed(0)
+    window, _ = planner.plan_window(clouds, states, gen, world)
+    return (window[:, planner.config.action_start, -1] > 0.5).numpy()
 
 
 def rows(store: str, label: str, run: Path) -> list[str]:
@@ -56,7 +51,8 @@ def rows(store: str, label: str, run: Path) -> list[str]:
             np.stack([arrays["state"][t - 1 : t + 1] for t in steps]), dtype=torch.float32
         )
         want = np.array([names[t] in in_world for t in steps])
-        for view, world in (("withheld", None), ("full state", torch.ones(len(steps)))):
+        views = (("withheld", torch.zeros(len(steps))), ("full state", torch.ones(len(steps))))
+        for view, world in views:
             got = flags(planner, clouds, states, world)
             for name in dict.fromkeys(names[steps]):
                 at = names[steps] == name

@@ -509,22 +509,7 @@ class DP3Planner(nn.Module):
         """DDIM from seeded noise. points (B, T_obs, N, 3), state (B, T_obs, S) ->
         executed steps (B, T_act, A) in raw units (or the whole (B, H, A) window)."""
         c = self.config
-        was_training = self.training
-        self.eval()
-        z, keypoint = self._encode(points, state.shape[1], located=c.reads_keypoint)
-        cond = self._join(z, state)
-        gen = generator if generator is not None else self._generator
-        noise = torch.randn(
-            (cond.shape[0], c.horizon, c.planned_dim), generator=gen, dtype=torch.float32
-        ).to(self.device)
-        x = self.action_normalizer.unnormalize(self.denoise(cond, noise))
-        if c.state_withheld_while == "relative_goal":
-            world = x[:, c.action_start, -1] > 0.5
-            if world.any():
-                full = self._join(
-                    z[world.repeat_interleave(state.shape[1])], state[world], world[world]
-                )
-                x[world] = self.action_normalizer.unnormalize(self.denoise(full, noise[world]))
+        x, keypoint = self.plan_window(points, state, generator)
         if c.goal_frame == "pelvis":
             x = goal_to_world(x, state)
         elif c.goal_frame == "subtask":
@@ -537,10 +522,42 @@ class DP3Planner(nn.Module):
             x = wrists_from_place(x, keypoint.to(x.dtype))
         if c.action_deadband:
             x = apply_deadband(x, torch.tensor(c.action_deadband, dtype=x.dtype, device=x.device))
-        self.train(was_training)
         if return_window:
             return x
         return x[:, c.action_start : c.action_start + c.n_action_steps]
+
+    @torch.inference_mode()
+    def plan_window(
+        self,
+        points: torch.Tensor,
+        state: torch.Tensor,
+        generator: torch.Generator | None = None,
+        world: torch.Tensor | None = None,
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The planned window (B, H, planned_dim) in raw units, flags included, before any
+        goal frame is read, and the first keypoint where sampling reads it. ``world`` (B,):
+        which samples see the ``state_withheld`` parts under "relative_goal"; None: as
+        ``sample`` plans, withheld, and again from the same noise with the full state where
+        that plan's first executed step is flagged world."""
+        c = self.config
+        was_training = self.training
+        self.eval()
+        z, keypoint = self._encode(points, state.shape[1], located=c.reads_keypoint)
+        cond = self._join(z, state, world)
+        gen = generator if generator is not None else self._generator
+        noise = torch.randn(
+            (cond.shape[0], c.horizon, c.planned_dim), generator=gen, dtype=torch.float32
+        ).to(self.device)
+        x = self.action_normalizer.unnormalize(self.denoise(cond, noise))
+        if world is None and c.state_withheld_while == "relative_goal":
+            shown = x[:, c.action_start, -1] > 0.5
+            if shown.any():
+                full = self._join(
+                    z[shown.repeat_interleave(state.shape[1])], state[shown], shown[shown]
+                )
+                x[shown] = self.action_normalizer.unnormalize(self.denoise(full, noise[shown]))
+        self.train(was_training)
+        return x, keypoint
 
     @torch.inference_mode()
     def denoise(self, cond: torch.Tensor, noise: torch.Tensor) -> torch.Tensor:
