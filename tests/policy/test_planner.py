@@ -513,7 +513,7 @@ def _sample_flagged_window(planner, monkeypatch, flagged_from: int):
     points, state = torch.randn(2, 2, 32, 3), torch.randn(2, 2, c.state_dim)
     window = torch.rand(2, 8, c.planned_dim) * 2 - 1
     window[..., -1] = (torch.arange(8) >= flagged_from).float()
-    monkeypatch.setattr(planner, "denoise", lambda cond, noise: window.clone())
+    monkeypatch.setattr(planner, "denoise", lambda cond, noise, held=None: window.clone())
     monkeypatch.setattr(planner.action_normalizer, "unnormalize", lambda x: x)
     return planner.sample(points, state, return_window=True), window, points, state
 
@@ -831,8 +831,8 @@ def test_the_position_is_withheld_only_while_the_goal_is_relative(monkeypatch):
     real = planner.denoise
     calls = []
 
-    def flag_first_row_world(cond, noise):
-        x = real(cond, noise)
+    def flag_first_row_world(cond, noise, held=None):
+        x = real(cond, noise, held)
         if not calls:  # the withheld pass: row 0 plans world, row 1 relative
             x[:, planner.config.action_start, -1] = torch.tensor([1.0, -1.0])
         calls.append((cond.clone(), noise.clone()))
@@ -864,3 +864,74 @@ def test_the_position_is_withheld_only_while_the_goal_is_relative(monkeypatch):
     }
     planner.compute_loss(batch, generator=torch.Generator().manual_seed(0))
     torch.testing.assert_close(seen["world"], batch["world_goal"][:, 1])
+
+
+def test_the_world_latch_plans_the_rest_of_the_episode_in_the_world(monkeypatch):
+    """``world_latch``: refused without a flagged goal frame or with epsilon prediction; a
+    held sample's planned flag is 1 and the others are the unheld chain's, bit for bit; in
+    closed loop, once the plan that ran flags world, the next chunk plans once, with the
+    full state and the flag held, until ``reset`` starts a new episode."""
+    from equivdp3.spec import COMMAND_DIM, STATE_DIM
+
+    with pytest.raises(PolicyConfigError, match="flagged goal_frame"):
+        preset("cpu", world_latch=True)
+    with pytest.raises(PolicyConfigError, match="prediction_type='sample'"):
+        preset("cpu", goal_frame="subtask", world_latch=True, prediction_type="epsilon")
+    torch.manual_seed(0)
+    small = dict(TINY, action_dim=COMMAND_DIM, state_dim=STATE_DIM, horizon=8, n_action_steps=4)
+    hide = dict(state_withheld=["base_pos"], state_withheld_while="relative_goal")
+    planner = DP3Planner(preset("cpu", goal_frame="subtask", world_latch=True, **hide, **small))
+    action = torch.rand(50, COMMAND_DIM + 1)
+    action[:, -1] = action[:, -1].round()  # the flag: 0 or 1
+    planner.fit_normalizers(action, torch.randn(50, STATE_DIM) * 2)
+    c = planner.config
+
+    cond = planner.condition(torch.randn(2, 2, 32, 3), torch.randn(2, 2, STATE_DIM))
+    noise = torch.randn(2, c.horizon, c.planned_dim, generator=torch.Generator().manual_seed(3))
+    free = planner.action_normalizer.unnormalize(planner.denoise(cond, noise))
+    held = planner.action_normalizer.unnormalize(
+        planner.denoise(cond, noise, held=torch.tensor([True, False]))
+    )
+    torch.testing.assert_close(held[0, :, -1], torch.ones(c.horizon))
+    assert (held[0] - free[0]).abs().max() > 1e-4  # the rest is planned given the flag
+    torch.testing.assert_close(held[1], free[1], rtol=0, atol=0)
+
+    real = planner.denoise
+    calls = []
+    say_world = [True]
+
+    def record(cond, noise, held=None):
+        x = real(cond, noise, held)
+        if say_world[0]:
+            x[:, c.action_start, -1] = 1.0  # normalised: the flag's top, world
+        calls.append((cond.clone(), None if held is None else held.clone()))
+        return x
+
+    monkeypatch.setattr(planner, "denoise", record)
+    history = [obs(np.random.default_rng(0), s=STATE_DIM)] * 2
+    points, state = planner._stack_history(history)
+    full = planner._condition(points[None], state[None], located=False, world=torch.ones(1))[0]
+    planner.reset(seed=0)
+    planner.predict_action_chunk(history)  # withheld, flagged world, planned again with state
+    assert [None if h is None else h.tolist() for _, h in calls] == [[False], None]
+    say_world[0] = False
+    calls.clear()
+    planner.predict_action_chunk(history)  # latched: one pass, full state, the flag held
+    assert len(calls) == 1 and calls[0][1].tolist() == [True]
+    torch.testing.assert_close(calls[0][0], full)
+    planner.predict_action_chunk(history)  # the held flag keeps the latch
+    assert calls[-1][1].tolist() == [True]
+    planner.reset()
+    calls.clear()
+    planner.predict_action_chunk(history)
+    assert calls[0][1].tolist() == [False]
+
+
+def test_a_closed_loop_chunk_is_the_sampled_one():
+    """``predict_action_chunk`` reads the same window as ``sample`` from the same noise."""
+    planner = tiny()
+    history = [obs(np.random.default_rng(0))] * 2
+    chunk = planner.predict_action_chunk(history, generator=torch.Generator().manual_seed(4))
+    points, state = planner._stack_history(history)
+    want = planner.sample(points[None], state[None], generator=torch.Generator().manual_seed(4))
+    np.testing.assert_array_equal(chunk, want[0].numpy())

@@ -97,6 +97,14 @@ class PlannerConfig:
     # current flag, sampling its own: it plans withheld and plans again with the full state
     # where that plan's first executed step is flagged world (planner.sample)
     state_withheld_while: str = "always"
+    # beyond the paper, off by default: with a flagged goal_frame, the subtasks run in order,
+    # so once the plan that ran flags its first executed step world (Task 1: the carry has
+    # begun), every later chunk of the episode plans in the world: its flag held at 1 at every
+    # DDIM step and, under state_withheld_while="relative_goal", the full state. Why: a box
+    # held in the hands carries the first keypoint along, and a relative goal read off it
+    # walks the robot backwards for the rest of the episode (docs/learning.md). Closed loop
+    # only (predict_action_chunk); needs prediction_type="sample"
+    world_latch: bool = False
 
     def __post_init__(self) -> None:
         self.down_dims = tuple(int(d) for d in self.down_dims)
@@ -224,6 +232,12 @@ class PlannerConfig:
                 "goal flag marks relative; it needs state_withheld and a flagged goal_frame "
                 f"(subtask, keypoint, keypoint_world), got {self.state_withheld} and "
                 f"{self.goal_frame!r}"
+            )
+        if self.world_latch and not (self.flags_world_goal and self.prediction_type == "sample"):
+            raise PolicyConfigError(
+                "world_latch holds the planned world flag at 1; it needs a flagged goal_frame "
+                "(subtask, keypoint, keypoint_world) and prediction_type='sample', got "
+                f"{self.goal_frame!r} and {self.prediction_type!r}"
             )
         if self.cloud_normalisation not in CLOUD_NORMALISATIONS:
             raise PolicyConfigError(

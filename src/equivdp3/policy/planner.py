@@ -222,9 +222,11 @@ class DP3Planner(nn.Module):
         return self.config.n_action_steps
 
     def reset(self, seed: int | None = None) -> None:
-        """Empty the queues; with a seed, re-seed the DDIM noise generator."""
+        """Start an episode: empty the queues and the ``world_latch``; with a seed, re-seed
+        the DDIM noise generator."""
         self._obs_queue: deque = deque(maxlen=self.n_obs_steps)
         self._action_queue: deque = deque()
+        self._world_latched = False
         if seed is not None or not hasattr(self, "_generator"):
             self._generator = torch.Generator(device="cpu").manual_seed(int(seed or 0))
 
@@ -243,10 +245,17 @@ class DP3Planner(nn.Module):
         self, obs_history: Sequence[Mapping[str, Any]], generator: torch.Generator | None = None
     ) -> np.ndarray:
         """(n_action_steps, A) numpy chunk from the last n_obs_steps observations, oldest
-        first. Noise comes from ``generator`` or the planner's own seeded one."""
+        first. Noise comes from ``generator`` or the planner's own seeded one; with
+        ``world_latch``, once a chunk's first executed step is flagged world, every later one
+        of the episode is planned as world."""
+        c = self.config
         points, state = self._stack_history(obs_history)
-        chunk = self.sample(points[None], state[None], generator=generator)
-        return chunk[0].float().cpu().numpy()
+        latched = torch.tensor([self._world_latched]) if c.world_latch else None
+        window, keypoint = self.plan_window(points[None], state[None], generator, latched=latched)
+        if c.world_latch:
+            self._world_latched = bool(window[0, c.action_start, -1] > 0.5)
+        chunk = self.commands(window, state[None], keypoint)
+        return chunk[0, c.action_start : c.action_start + c.n_action_steps].float().cpu().numpy()
 
     def _stack_history(self, history: Sequence[Mapping[str, Any]]):
         if len(history) != self.n_obs_steps:
@@ -509,7 +518,18 @@ class DP3Planner(nn.Module):
         """DDIM from seeded noise. points (B, T_obs, N, 3), state (B, T_obs, S) ->
         executed steps (B, T_act, A) in raw units (or the whole (B, H, A) window)."""
         c = self.config
-        x, keypoint = self.plan_window(points, state, generator)
+        window, keypoint = self.plan_window(points, state, generator)
+        x = self.commands(window, state, keypoint)
+        if return_window:
+            return x
+        return x[:, c.action_start : c.action_start + c.n_action_steps]
+
+    def commands(
+        self, window: torch.Tensor, state: torch.Tensor, keypoint: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        """A planned window (``plan_window``) read in its frames -> (B, H, A) commands."""
+        c = self.config
+        x = window
         if c.goal_frame == "pelvis":
             x = goal_to_world(x, state)
         elif c.goal_frame == "subtask":
@@ -522,9 +542,7 @@ class DP3Planner(nn.Module):
             x = wrists_from_place(x, keypoint.to(x.dtype))
         if c.action_deadband:
             x = apply_deadband(x, torch.tensor(c.action_deadband, dtype=x.dtype, device=x.device))
-        if return_window:
-            return x
-        return x[:, c.action_start : c.action_start + c.n_action_steps]
+        return x
 
     @torch.inference_mode()
     def plan_window(
@@ -533,24 +551,31 @@ class DP3Planner(nn.Module):
         state: torch.Tensor,
         generator: torch.Generator | None = None,
         world: torch.Tensor | None = None,
+        latched: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor | None]:
         """The planned window (B, H, planned_dim) in raw units, flags included, before any
         goal frame is read, and the first keypoint where sampling reads it. ``world`` (B,):
         which samples see the ``state_withheld`` parts under "relative_goal"; None: as
         ``sample`` plans, withheld, and again from the same noise with the full state where
-        that plan's first executed step is flagged world."""
+        that plan's first executed step is flagged world. ``latched`` (B,) bool: samples
+        planned as world outright (``world_latch``): the full state, the flag held at 1."""
         c = self.config
         was_training = self.training
         self.eval()
         z, keypoint = self._encode(points, state.shape[1], located=c.reads_keypoint)
+        if world is None and latched is not None:
+            world = latched.to(self.device, torch.float32)
+            replan = latched.logical_not().to(self.device)
+        else:
+            replan = torch.ones(state.shape[0], dtype=torch.bool, device=self.device)
         cond = self._join(z, state, world)
         gen = generator if generator is not None else self._generator
         noise = torch.randn(
             (cond.shape[0], c.horizon, c.planned_dim), generator=gen, dtype=torch.float32
         ).to(self.device)
-        x = self.action_normalizer.unnormalize(self.denoise(cond, noise))
-        if world is None and c.state_withheld_while == "relative_goal":
-            shown = x[:, c.action_start, -1] > 0.5
+        x = self.action_normalizer.unnormalize(self.denoise(cond, noise, held=latched))
+        if replan.any() and c.state_withheld_while == "relative_goal":
+            shown = replan & (x[:, c.action_start, -1] > 0.5)
             if shown.any():
                 full = self._join(
                     z[shown.repeat_interleave(state.shape[1])], state[shown], shown[shown]
@@ -560,15 +585,27 @@ class DP3Planner(nn.Module):
         return x, keypoint
 
     @torch.inference_mode()
-    def denoise(self, cond: torch.Tensor, noise: torch.Tensor) -> torch.Tensor:
+    def denoise(
+        self, cond: torch.Tensor, noise: torch.Tensor, held: torch.Tensor | None = None
+    ) -> torch.Tensor:
         """The DDIM chain (deterministic, eta = 0) from ``noise`` (B, H, A) under ``cond``
-        (B, C) to the normalised window: what ``sample`` and the sensitivity measure share."""
+        (B, C) to the normalised window: what ``sample`` and the sensitivity measure share.
+        ``held`` (B,) bool: samples whose world flag (the last entry) is held at 1 in the
+        predicted clean window of every step, so the rest is planned given it."""
         _, scheduler = self._schedulers()
         net = self.inference_net
         scheduler.set_timesteps(self.config.num_inference_steps)
+        if held is not None and held.any():
+            flag = torch.ones(self.config.planned_dim, device=self.device)
+            flag = self.action_normalizer.normalize(flag)[-1]
+            held = held.to(self.device)
+        else:
+            held = None
         x = noise
         for k in scheduler.timesteps:
             out = net(*cast_inputs((x, k.to(self.device), cond), self.precision)).float()
+            if held is not None:
+                out[held, :, -1] = flag
             x = scheduler.step(out, k, x, eta=0.0).prev_sample
         return x
 
