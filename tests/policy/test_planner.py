@@ -925,6 +925,10 @@ def test_the_world_latch_plans_the_rest_of_the_episode_in_the_world(monkeypatch)
     calls.clear()
     planner.predict_action_chunk(history)
     assert calls[0][1].tolist() == [False]
+    say_world[0] = True
+    calls.clear()
+    planner.plan_window(points[None], state[None], world=torch.zeros(1))
+    assert len(calls) == 1  # a caller that says who sees the state gets one pass
 
 
 def test_a_closed_loop_chunk_is_the_sampled_one():

@@ -102,8 +102,9 @@ class PlannerConfig:
     # begun), every later chunk of the episode plans in the world: its flag held at 1 at every
     # DDIM step and, under state_withheld_while="relative_goal", the full state. Why: a box
     # held in the hands carries the first keypoint along, and a relative goal read off it
-    # walks the robot backwards for the rest of the episode (docs/learning.md). Closed loop
-    # only (predict_action_chunk); needs prediction_type="sample"
+    # walks the robot backwards; measured on Task 1 deep it placed no more (docs/learning.md,
+    # "Tried and not adopted"). Closed loop only (predict_action_chunk); needs
+    # prediction_type="sample"
     world_latch: bool = False
 
     def __post_init__(self) -> None:

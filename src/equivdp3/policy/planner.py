@@ -253,7 +253,7 @@ class DP3Planner(nn.Module):
         latched = torch.tensor([self._world_latched]) if c.world_latch else None
         window, keypoint = self.plan_window(points[None], state[None], generator, latched=latched)
         if c.world_latch:
-            self._world_latched = bool(window[0, c.action_start, -1] > 0.5)
+            self._world_latched |= bool(window[0, c.action_start, -1] > 0.5)
         chunk = self.commands(window, state[None], keypoint)
         return chunk[0, c.action_start : c.action_start + c.n_action_steps].float().cpu().numpy()
 
@@ -563,19 +563,19 @@ class DP3Planner(nn.Module):
         was_training = self.training
         self.eval()
         z, keypoint = self._encode(points, state.shape[1], located=c.reads_keypoint)
+        replan = world is None and c.state_withheld_while == "relative_goal"
         if world is None and latched is not None:
             world = latched.to(self.device, torch.float32)
-            replan = latched.logical_not().to(self.device)
-        else:
-            replan = torch.ones(state.shape[0], dtype=torch.bool, device=self.device)
         cond = self._join(z, state, world)
         gen = generator if generator is not None else self._generator
         noise = torch.randn(
             (cond.shape[0], c.horizon, c.planned_dim), generator=gen, dtype=torch.float32
         ).to(self.device)
         x = self.action_normalizer.unnormalize(self.denoise(cond, noise, held=latched))
-        if replan.any() and c.state_withheld_while == "relative_goal":
-            shown = replan & (x[:, c.action_start, -1] > 0.5)
+        if replan:
+            shown = x[:, c.action_start, -1] > 0.5
+            if latched is not None:
+                shown &= ~latched.to(self.device)  # planned with the full state already
             if shown.any():
                 full = self._join(
                     z[shown.repeat_interleave(state.shape[1])], state[shown], shown[shown]
